@@ -29,6 +29,8 @@
 //! | state space | [`ss`] | [`Ss`] |
 //! | frequency response | [`freq`], [`margins`](mod@margins) | [`bode`], [`logspace`], [`margins()`] |
 //! | H∞ / L∞ norm | [`hinf`] | [`hinf_norm`], [`hinf_norm_tf`], [`linf_norm`], [`HinfOptions`] |
+//! | continuous weight × discrete system over the Nyquist band (certified) | [`sampled`] | [`weighted_sampled_sup`], [`WeightedSampled`], [`SupOptions`] |
+//! | Schur stability (interval Schur–Cohn) | [`schur_cohn`] | [`schur_stability`], [`SchurStability`] |
 //! | discretisation | [`c2d`](mod@c2d), [`expm`] | [`c2d()`], [`C2dMethod`] |
 //! | simulation | [`sim`], [`stepper`] | [`lsim`], [`step`], [`impulse`], [`DiscreteSiso`] |
 //!
@@ -53,8 +55,11 @@ pub mod error;
 pub mod expm;
 pub mod freq;
 pub mod hinf;
+mod interval;
 pub mod margins;
 pub mod poly;
+pub mod sampled;
+pub mod schur_cohn;
 pub mod sim;
 pub mod ss;
 pub mod stepper;
@@ -69,6 +74,8 @@ pub use margins::{Margins, margins};
 pub use nalgebra::DMatrix;
 pub use num_complex::Complex64;
 pub use poly::Poly;
+pub use sampled::{SupBound, SupOptions, SupStop, WeightedSampled, weighted_sampled_sup};
+pub use schur_cohn::{SchurStability, schur_stability};
 pub use sim::{TimeResponse, impulse, lsim, lsim_siso, step};
 pub use ss::{Ss, SsParts};
 pub use stepper::DiscreteSiso;
