@@ -1,23 +1,18 @@
 //! Analysis of a given PID design: the figures of (23)–(25) with where the
-//! norms peak, the loop's stability margins, the sampled-data check at the
-//! controller's sample time (beyond the paper), and the Bode data of `S`,
-//! `T`, `1/W_S`, `1/W_T` (Figure 13).
+//! norms peak, the loop's stability margins, the sampled loop's margins and
+//! warnings at the controller's sample time (beyond the paper), and the
+//! Bode data of `S`, `T`, `1/W_S`, `1/W_T` (Figure 13).
 //!
 //! # Sampled-data check
 //!
 //! The paper designs in continuous time and runs the controller at
-//! `T_s = 0.1 s`. The check closes the loop in discrete time, as the rig
-//! runs it:
-//! * plant: zero-order-hold discretisation `P_d(z)` of `P(s)`
-//!   ([`ehvs_lti::c2d`], [`C2dMethod::Zoh`]: exact for the held DAC
-//!   output);
-//! * controller: the discrete PID of [`ehvs_core::pid`], exactly as it runs
-//!   on the rig ([`Pid::discrete_tf`]): integral by Tustin, derivative by
-//!   backward Euler through the filter `k_d s/(τ_f s + 1)`,
-//!   `τ_f = T_s/10` by default;
-//! * loop `L_d = P_d·K_d`, characteristic polynomial
-//!   `den P_d·den K_d + num P_d·num K_d`, its roots (the discrete closed-loop
-//!   poles), `‖S_d‖∞`, `‖T_d‖∞` and the margins of `L_d`.
+//! `T_s = 0.1 s`. The sampled loop is assembled by
+//! [`super::sampled::SampledLoop`] (ZOH plant, the discrete PID exactly as
+//! it runs, Tustin integral, `τ_f = T_s/10` by default; no delay, `g_v = 1`)
+//! and its stability decided there (interval Schur–Cohn). This module adds
+//! the unweighted `‖S_d‖∞`, `‖T_d‖∞` and the margins of `L_d`, with
+//! warnings; constraints (24)–(25) on the sampled loop, certified, are
+//! [`super::sampled`]'s.
 //!
 //! Warnings ([`SamplingWarning`]) are raised when the sampled loop is
 //! unstable, when its phase margin is below [`MIN_PHASE_MARGIN_DEG`], its
@@ -32,15 +27,13 @@
 //! Design*, 3rd ed., Prentice Hall 1997 (the rule of thumb for the
 //! sampling interval of a discretised continuous-time controller).
 
-use ehvs_core::pid::{Pid, PidGains};
-use ehvs_lti::{
-    BodeData, C2dMethod, Complex64, Discretize, HinfOptions, Margins, Poly, Tf, bode, hinf_norm_tf,
-    margins,
-};
+use ehvs_core::pid::PidGains;
+use ehvs_lti::{BodeData, Complex64, HinfOptions, Margins, Poly, Tf, bode, hinf_norm_tf, margins};
 
 use super::DesignError;
 use super::check::{DesignCheck, NormAt, check_design};
 use super::closed_loop::{complementary_sensitivity, pid_numerator, sensitivity};
+use super::sampled::{SampledLoop, SampledSpec};
 use super::sweep::log_grid;
 use super::weights::Weights;
 
@@ -125,7 +118,8 @@ pub fn analyze(
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub enum SamplingWarning {
-    /// A discrete closed-loop pole lies on or outside the unit circle.
+    /// The sampled loop is not certified stable: a discrete closed-loop
+    /// pole lies on or outside the unit circle, or within rounding of it.
     Unstable {
         /// Largest pole modulus.
         max_pole_abs: f64,
@@ -167,7 +161,7 @@ impl std::fmt::Display for SamplingWarning {
         match *self {
             Self::Unstable { max_pole_abs } => write!(
                 f,
-                "sampling loses stability: a discrete closed-loop pole has |z| = {max_pole_abs:.6} >= 1"
+                "sampling loses stability: the sampled loop is not certified stable (largest pole |z| = {max_pole_abs:.6})"
             ),
             Self::LowPhaseMargin {
                 continuous_deg,
@@ -224,7 +218,8 @@ pub struct SampledDataCheck {
     /// `ln(max |z|)/T_s`, rad/s: the continuous-time real part the slowest
     /// discrete pole corresponds to (compare with `max Re λ`).
     pub equivalent_max_pole_re: f64,
-    /// Whether every pole has `|z| < 1`.
+    /// Whether every pole has `|z| < 1`, certified by the interval
+    /// Schur–Cohn test ([`ehvs_lti::schur_stability`]).
     pub stable: bool,
     /// Margins of `L_d = P_d·K_d`.
     pub margins: Margins,
@@ -264,42 +259,21 @@ pub fn sampled_data_check(
     tau_f_s: Option<f64>,
     cont: &LoopAnalysis,
 ) -> Result<SampledDataCheck, DesignError> {
-    let bad_pid = |e: ehvs_core::pid::PidError| DesignError::InvalidParameter {
-        name: match e {
-            ehvs_core::pid::PidError::InvalidSampleTime { .. } => "ts (s)",
-            ehvs_core::pid::PidError::InvalidTauF { .. } => "tau_f (s)",
-            _ => "PID gains",
-        },
-        value: match e {
-            ehvs_core::pid::PidError::InvalidSampleTime { ts_s } => ts_s,
-            ehvs_core::pid::PidError::InvalidTauF { tau_f_s } => tau_f_s,
-            _ => f64::NAN,
-        },
-        requirement: "accepted by the discrete PID (finite, > 0)",
+    let spec = SampledSpec {
+        tau_f_s,
+        ..SampledSpec::new(ts_s)
     };
-    let mut pid = Pid::new(*gains, ts_s).map_err(bad_pid)?;
-    if let Some(tf) = tau_f_s {
-        pid = pid.with_tau_f(tf).map_err(bad_pid)?;
-    }
-    let (kn, kd) = pid.discrete_tf();
-    let controller_z = Tf::discrete(kn.to_vec(), kd.to_vec(), ts_s)?;
-    let plant_z = plant.c2d(ts_s, C2dMethod::Zoh)?;
-    let (pn, pd) = (plant_z.num(), plant_z.den());
-    let (cn, cd) = (controller_z.num(), controller_z.den());
-    let char_poly = &(pd * cd) + &(pn * cn);
-    let mut poles_z = char_poly.roots()?;
-    poles_z.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
-    let max_pole_abs = poles_z.first().map_or(0.0, |p| p.norm());
-    let stable = max_pole_abs < 1.0;
-    let l = Tf::discrete(pn * cn, pd * cd, ts_s)?;
-    let margins = margins(&l)?;
+    let lp = SampledLoop::new(plant, spec)?;
+    let cl = lp.closed_loop(gains)?;
+    let st = lp.stability(gains)?;
+    let stable = st.is_stable();
+    let max_pole_abs = st.max_pole_abs;
+    let margins = margins(&cl.loop_z)?;
     let (s_peak, t_peak) = if stable {
         let opts = HinfOptions::default();
-        let s = Tf::discrete(pd * cd, char_poly.clone(), ts_s)?;
-        let t = Tf::discrete(pn * cn, char_poly, ts_s)?;
         (
-            Some(NormAt::from(hinf_norm_tf(&s, &opts)?)),
-            Some(NormAt::from(hinf_norm_tf(&t, &opts)?)),
+            Some(NormAt::from(hinf_norm_tf(&cl.s_d, &opts)?)),
+            Some(NormAt::from(hinf_norm_tf(&cl.t_d, &opts)?)),
         )
     } else {
         (None, None)
@@ -348,11 +322,11 @@ pub fn sampled_data_check(
     }
     Ok(SampledDataCheck {
         ts_s,
-        tau_f_s: pid.tau_f_s(),
-        plant_z,
-        controller_z,
-        equivalent_max_pole_re: max_pole_abs.ln() / ts_s,
-        poles_z,
+        tau_f_s: lp.pid(gains)?.tau_f_s(),
+        plant_z: lp.plant_z().clone(),
+        controller_z: cl.controller_z,
+        equivalent_max_pole_re: st.max_pole_ln_over_ts,
+        poles_z: st.poles_z,
         max_pole_abs,
         stable,
         margins,

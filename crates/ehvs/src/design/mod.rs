@@ -13,8 +13,11 @@
 //! - [`refine`]: the SLP boundary refinement after the swarm (with the tiny
 //!   LP solver of `lp.rs`);
 //! - [`tuning`]: swarm, refinement and certificate in one call;
-//! - [`analysis`]: margins, the sampled-data check and the Bode data of
-//!   Figure 13 for given gains;
+//! - [`analysis`]: margins, the sampled loop's margins and warnings, and
+//!   the Bode data of Figure 13 for given gains;
+//! - [`sampled`]: (24)–(25) certified on the sampled loop that runs (ZOH
+//!   plant, the discrete PID, k_v, delay), stability by Schur–Cohn, the
+//!   min-max objective γ and the largest feasible sample time;
 //! - [`sweep`]: frequency grids and peak search used by the refinement.
 //!
 //! Everything returns data; nothing prints.
@@ -29,6 +32,7 @@ pub mod cutoff;
 pub mod gain_bounds;
 pub mod problem;
 pub mod refine;
+pub mod sampled;
 pub mod spectrum;
 pub mod sweep;
 pub mod tuning;
