@@ -9,6 +9,13 @@
 //!   margins and norms).
 //! - `spectrum_and_cutoff_301`: the amplitude spectrum of a 301-sample
 //!   error and the cutoff rule.
+//! - `sampled/…` (issue 14): constraints (24)–(25) certified on the sampled
+//!   loop of the paper's gains at T = 0.1 s (`design::sampled`): the ZOH
+//!   preparation once per plant and sample time (`loop_new`), one
+//!   certified supremum (`sup_ws_s`), `gamma` (stability + both suprema,
+//!   what a min-max tuner calls per candidate) and the full `check`.
+//!   Run alone with `cargo bench -p ehvs --bench design -- sampled
+//!   --warm-up-time 1 --measurement-time 3`.
 #![allow(missing_docs)]
 
 use std::f64::consts::PI;
@@ -22,9 +29,11 @@ use ehvs::design::closed_loop::paper_plant;
 use ehvs::design::cutoff::{CutoffRule, select_cutoff};
 use ehvs::design::gain_bounds::derive_gain_bounds;
 use ehvs::design::problem::PidDesignProblem;
+use ehvs::design::sampled::{SampledLoop, SampledSpec};
 use ehvs::design::spectrum::amplitude_spectrum;
 use ehvs::design::tuning::{TuningOptions, tune_pid};
 use ehvs::design::weights::Weights;
+use ehvs::lti::{SupOptions, weighted_sampled_sup};
 
 fn benches(c: &mut Criterion) {
     let p = paper_plant();
@@ -44,6 +53,26 @@ fn benches(c: &mut Criterion) {
             sampled_data_check(&p, &PidGains::PAPER, 0.1, None, &a).unwrap()
         })
     });
+    let opts = SupOptions::default();
+    let mut g = c.benchmark_group("sampled");
+    g.bench_function("loop_new", |b| {
+        b.iter(|| SampledLoop::new(black_box(&p), SampledSpec::new(0.1)).unwrap())
+    });
+    let lp = SampledLoop::new(&p, SampledSpec::new(0.1)).unwrap();
+    let s_d = lp.closed_loop(&PidGains::PAPER).unwrap().s_d;
+    g.bench_function("sup_ws_s", |b| {
+        b.iter(|| weighted_sampled_sup(w.ws(), black_box(&s_d), &opts).unwrap())
+    });
+    g.bench_function("gamma", |b| {
+        b.iter(|| lp.gamma(black_box(&PidGains::PAPER), &w, &opts).unwrap())
+    });
+    g.bench_function("check", |b| {
+        b.iter(|| {
+            lp.check(black_box(&PidGains::PAPER), &w, DEFAULT_MARGIN, &opts)
+                .unwrap()
+        })
+    });
+    g.finish();
     let e: Vec<f64> = (0..301)
         .map(|k| {
             let t = k as f64 * 0.1;
