@@ -74,7 +74,9 @@ pub use margins::{Margins, margins};
 pub use nalgebra::DMatrix;
 pub use num_complex::Complex64;
 pub use poly::Poly;
-pub use sampled::{SupBound, SupOptions, SupStop, WeightedSampled, weighted_sampled_sup};
+pub use sampled::{
+    PeakEstimate, SupBound, SupOptions, SupStop, WeightedSampled, weighted_sampled_sup,
+};
 pub use schur_cohn::{SchurStability, schur_stability};
 pub use sim::{TimeResponse, impulse, lsim, lsim_siso, step};
 pub use ss::{Ss, SsParts};

@@ -199,6 +199,15 @@ pub struct SupBound {
     pub stop: SupStop,
 }
 
+/// An uncertified estimate of the supremum ([`WeightedSampled::estimate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeakEstimate {
+    /// `|W(jω)F(e^{jωT})|` at `peak_rad_s` (binary64).
+    pub value: f64,
+    /// Where, rad/s, in `[0, π/T]`.
+    pub peak_rad_s: f64,
+}
+
 /// `sup_{0 < ω < π/T} |W(jω)·F(e^{jωT})|` for a continuous `w` and a
 /// discrete `f` (sample time `T`), certified (see the module docs).
 ///
@@ -308,6 +317,49 @@ fn abs2_continuous(n_desc: &[f64], omega: Iv) -> Vec<Iv> {
 /// here.
 const MAX_DISCRETE_DEGREE: usize = 24;
 
+/// `C(j, k)` for `j, k ≤ 24` (exact integers in binary64).
+static BINOM: [[f64; MAX_COEFFS]; MAX_COEFFS] = binomials();
+
+const fn binomials() -> [[f64; MAX_COEFFS]; MAX_COEFFS] {
+    let mut t = [[0.0; MAX_COEFFS]; MAX_COEFFS];
+    let mut j = 0;
+    while j < MAX_COEFFS {
+        t[j][0] = 1.0;
+        t[j][j] = 1.0;
+        let mut k = 1;
+        while k < j {
+            t[j][k] = t[j - 1][k - 1] + t[j - 1][k];
+            k += 1;
+        }
+        j += 1;
+    }
+    t
+}
+
+/// Coefficients of the Chebyshev polynomials `T_m(s)`, lowest power first,
+/// `m ≤ 24` (exact integers in binary64).
+static CHEBYSHEV: [[f64; MAX_COEFFS]; MAX_COEFFS] = chebyshev();
+
+const fn chebyshev() -> [[f64; MAX_COEFFS]; MAX_COEFFS] {
+    let mut t = [[0.0; MAX_COEFFS]; MAX_COEFFS];
+    t[0][0] = 1.0;
+    t[1][1] = 1.0;
+    let mut m = 2;
+    while m < MAX_COEFFS {
+        let mut i = 0;
+        while i < MAX_COEFFS {
+            let mut v = -t[m - 2][i];
+            if i > 0 {
+                v += 2.0 * t[m - 1][i - 1];
+            }
+            t[m][i] = v;
+            i += 1;
+        }
+        m += 1;
+    }
+    t
+}
+
 /// `Σ_j w_j n_j` for small exact integer weights `w_j`, enclosed to about
 /// one ulp of the result however much the terms cancel: every product is
 /// split exactly (`w·n = p + e`, the error by a fused multiply-add) and the
@@ -362,33 +414,12 @@ fn accurate_dot(terms: impl Iterator<Item = (f64, f64)>) -> Iv {
 fn abs2_discrete(n_desc: &[f64]) -> Vec<Iv> {
     let n: Vec<f64> = n_desc.iter().rev().copied().collect();
     let deg = n.len() - 1;
-    // Binomials and Chebyshev coefficients (exact integers for deg ≤ 24).
-    let mut binom = vec![vec![1.0_f64]; deg + 1];
-    for j in 1..=deg {
-        let mut row = vec![1.0; j + 1];
-        for k in 1..j {
-            row[k] = binom[j - 1][k - 1] + binom[j - 1][k];
-        }
-        binom[j] = row;
-    }
     // a_k = N^{(k)}(1)/k! = Σ_j C(j, k) n_j: cancels heavily near a root
     // at z = 1, so summed accurately (the loops' integrators and slow
     // poles live there).
     let a: Vec<Iv> = (0..=deg)
-        .map(|k| accurate_dot((k..=deg).map(|j| (binom[j][k], n[j]))))
+        .map(|k| accurate_dot((k..=deg).map(|j| (BINOM[j][k], n[j]))))
         .collect();
-    // T_m(s), lowest power first.
-    let mut cheb: Vec<Vec<f64>> = vec![vec![1.0], vec![0.0, 1.0]];
-    for m in 2..=deg {
-        let mut t = vec![0.0; m + 1];
-        for (i, &v) in cheb[m - 1].iter().enumerate() {
-            t[i + 1] += 2.0 * v;
-        }
-        for (i, &v) in cheb[m - 2].iter().enumerate() {
-            t[i] -= v;
-        }
-        cheb.push(t);
-    }
     let mut out = vec![Iv::point(0.0); deg + 1];
     for k in 0..=deg {
         out[k] = out[k] + a[k].sqr().scale(4.0_f64.powi(k as i32));
@@ -396,7 +427,7 @@ fn abs2_discrete(n_desc: &[f64]) -> Vec<Iv> {
             let m = l - k;
             let sign = if m % 2 == 0 { 1.0 } else { -1.0 };
             let coef = (a[k] * a[l]).scale(sign * 2.0_f64.powi((k + l + 1) as i32));
-            for (i, &t) in cheb[m].iter().enumerate() {
+            for (i, &t) in CHEBYSHEV[m].iter().enumerate().take(m + 1) {
                 if t != 0.0 {
                     // s^{k+l+i} with k + l + i even: y^{(k+l+i)/2}.
                     out[(k + l + i) / 2] = out[(k + l + i) / 2] + coef.scale(t);
@@ -438,21 +469,21 @@ fn full_sine(nu: f64) -> Iv {
 const MAX_COEFFS: usize = MAX_DISCRETE_DEGREE + 1;
 
 /// Taylor coefficients `c_k = p^{(k)}(x₀)/k!` of a polynomial about a
-/// point `x₀ ≥ 0` (an interval), by repeated synthetic division: after
-/// the shifts `b[n − k]` holds `c_k`.
-struct Taylor {
-    b: [Iv; MAX_COEFFS],
+/// point `x₀ ≥ 0` (an interval), by repeated synthetic division in a
+/// caller's buffer: after the shifts `b[n − k]` holds `c_k`.
+struct Taylor<'a> {
+    b: &'a [Iv],
     n: usize,
 }
 
-impl Taylor {
+impl<'a> Taylor<'a> {
     /// Expands `p` (highest power first, at most [`MAX_COEFFS`]
-    /// coefficients) about `x₀`.
+    /// coefficients) about `x₀`, in `buf`.
     #[inline]
-    fn new(p: &[Iv], x0: Iv) -> Self {
+    fn new(p: &[Iv], x0: Iv, buf: &'a mut [Iv; MAX_COEFFS]) -> Self {
         let n = p.len() - 1;
-        let mut b = [Iv::point(0.0); MAX_COEFFS];
-        b[..=n].copy_from_slice(p);
+        let b = &mut buf[..=n];
+        b.copy_from_slice(p);
         for k in 0..n {
             for i in 1..=(n - k) {
                 b[i] = b[i] + b[i - 1].mul_nonneg(x0);
@@ -491,27 +522,22 @@ impl Taylor {
 
     /// Enclosures of `p, p', p'', p'''` at `x₀ + δ` for every `|δ| ≤ ρ`,
     /// centered forms: `p^{(j)} ∈ j!·(c_j ± Σ_{k>j} C(k, j)|c_k|ρ^{k−j})`
-    /// (the tail summed by Horner in `ρ`, every step rounded up).
+    /// (the tails summed by Horner in `ρ`, every step rounded up).
     #[inline]
     fn range(&self, rho: f64) -> [Iv; 4] {
+        let n = self.n;
+        let mut tails = [0.0_f64; 4];
+        // Horner from the top for the four tails at once.
+        for k in (1..=n).rev() {
+            let m = self.b[n - k].mag();
+            for (j, t) in tails.iter_mut().enumerate().take(k.min(4)) {
+                *t = up(up(*t * rho) + up(BINOM[k][j] * m));
+            }
+        }
         let mut out = [Iv::point(0.0); 4];
-        for (j, o) in out.iter_mut().enumerate() {
-            if j > self.n {
-                break;
-            }
-            let mut acc = 0.0_f64;
-            for k in ((j + 1)..=self.n).rev() {
-                // C(k, j), exact for these small integers.
-                let binom = match j {
-                    0 => 1.0,
-                    1 => k as f64,
-                    2 => (k * (k - 1) / 2) as f64,
-                    _ => (k * (k - 1) * (k - 2) / 6) as f64,
-                };
-                acc = up(up(acc * rho) + up(binom * self.c(k).mag()));
-            }
-            let tail = up(acc * rho);
-            let cj = self.c(j);
+        for (j, o) in out.iter_mut().enumerate().take(n + 1) {
+            let tail = up(tails[j] * rho);
+            let cj = self.b[n - j];
             *o = Iv::new(down(cj.lo - tail), up(cj.hi + tail)).scale([1.0, 1.0, 2.0, 6.0][j]);
         }
         out
@@ -855,7 +881,14 @@ impl WeightedSampled {
     /// linearly). `Err(bound)` when the crude bound `A.hi − level·B.lo`
     /// over the box already settles it (`bound ≤ 0`), before the
     /// derivatives are formed.
-    fn jets(&self, a: &Node, m: &Node, b: &Node, level: Iv) -> Result<[Jet; 4], f64> {
+    fn jets(
+        &self,
+        a: &Node,
+        m: &Node,
+        b: &Node,
+        level: Iv,
+        bufs: &mut [[Iv; MAX_COEFFS]; 4],
+    ) -> Result<[Jet; 4], f64> {
         let x0 = Iv::point(m.nu).sqr();
         let xb = Iv::new(a.nu, b.nu).sqr();
         let mir = m.mirrored();
@@ -869,8 +902,12 @@ impl WeightedSampled {
         let rx = up(xb.hi - x0.lo).max(up(x0.hi - xb.lo));
         let ry = up(yb.hi - y0.lo).max(up(y0.hi - yb.lo));
         let (fp, fq) = self.disc(mir);
-        let (pw, qw) = (Taylor::new(&self.pw.p, x0), Taylor::new(&self.qw.p, x0));
-        let (pf, qf) = (Taylor::new(&fp.p, y0), Taylor::new(&fq.p, y0));
+        let [b0, b1, b2, b3] = bufs;
+        let (pw, qw) = (
+            Taylor::new(&self.pw.p, x0, b0),
+            Taylor::new(&self.qw.p, x0, b1),
+        );
+        let (pf, qf) = (Taylor::new(&fp.p, y0, b2), Taylor::new(&fq.p, y0, b3));
         // h ≤ A.hi − L·B.lo on the box: enough far below the level.
         let crude = (pw.range0(rx) * pf.range0(ry) - level * (qw.range0(rx) * qf.range0(ry))).hi;
         if crude <= 0.0 {
@@ -900,8 +937,15 @@ impl WeightedSampled {
     /// Taylor bound (enclosure of `h''` over the box) and the third-order
     /// one (`h''(m)` at the point, enclosure of `h'''` over the box); with
     /// the vertex of the local quadratic model if it lies in the box.
-    fn box_bound(&self, a: &Node, m: &Node, b: &Node, level: Iv) -> (f64, Option<f64>) {
-        let [pa, pb, ba, bb] = match self.jets(a, m, b, level) {
+    fn box_bound(
+        &self,
+        a: &Node,
+        m: &Node,
+        b: &Node,
+        level: Iv,
+        bufs: &mut [[Iv; MAX_COEFFS]; 4],
+    ) -> (f64, Option<f64>) {
+        let [pa, pb, ba, bb] = match self.jets(a, m, b, level, bufs) {
             Ok(j) => j,
             Err(crude) => return (crude, None),
         };
@@ -993,22 +1037,9 @@ impl WeightedSampled {
         best
     }
 
-    /// The certified supremum (see the module docs).
-    ///
-    /// # Errors
-    /// [`LtiError::InvalidOption`] for options out of range.
-    pub fn sup(&self, opts: &SupOptions) -> Result<SupBound, LtiError> {
-        opts.validate()?;
-        if self.zero {
-            return Ok(SupBound {
-                value: 0.0,
-                upper_bound: 0.0,
-                peak_rad_s: 0.0,
-                iterations: 0,
-                stop: SupStop::Certified,
-            });
-        }
-        // 1. Grid and refinement of its best local maxima.
+    /// The best of the grid and its refined local maxima, `(ν, g)` (step 1
+    /// of the module docs).
+    fn grid_peak(&self) -> (f64, f64) {
         const N: usize = 33 + 15;
         let mut grid = [0.0_f64; N];
         for (i, v) in grid.iter_mut().take(33).enumerate() {
@@ -1022,7 +1053,7 @@ impl WeightedSampled {
         for (v, &nu) in vals.iter_mut().zip(&grid) {
             *v = self.g(nu);
         }
-        let mut best = (0.0, -1.0);
+        let mut best = (0.0_f64, -1.0_f64);
         let mut maxima: Vec<usize> = Vec::with_capacity(8);
         for i in 0..N {
             if vals[i] > best.1 {
@@ -1054,6 +1085,49 @@ impl WeightedSampled {
                 }
             }
         }
+        best
+    }
+
+    /// The supremum's lower estimate without a certificate: step 1 of the
+    /// module docs alone (a 48-point grid and Brent refinement of its best
+    /// maxima), about a tenth of the cost of [`WeightedSampled::sup`]. It
+    /// is a binary64 evaluation of `|W F|` at the returned frequency, so a
+    /// lower bound up to rounding, and equals the supremum whenever the
+    /// grid sees the peak; a narrow peak between grid points can be
+    /// missed. For the inner loop of a search; certify the result with
+    /// [`WeightedSampled::sup`].
+    #[must_use]
+    pub fn estimate(&self) -> PeakEstimate {
+        if self.zero {
+            return PeakEstimate {
+                value: 0.0,
+                peak_rad_s: 0.0,
+            };
+        }
+        let (nu, g) = self.grid_peak();
+        PeakEstimate {
+            value: g.sqrt(),
+            peak_rad_s: nu * self.nyquist_rad_s,
+        }
+    }
+
+    /// The certified supremum (see the module docs).
+    ///
+    /// # Errors
+    /// [`LtiError::InvalidOption`] for options out of range.
+    pub fn sup(&self, opts: &SupOptions) -> Result<SupBound, LtiError> {
+        opts.validate()?;
+        if self.zero {
+            return Ok(SupBound {
+                value: 0.0,
+                upper_bound: 0.0,
+                peak_rad_s: 0.0,
+                iterations: 0,
+                stop: SupStop::Certified,
+            });
+        }
+        // 1. Grid and refinement of its best local maxima.
+        let mut best = self.grid_peak();
         let nyq = self.nyquist_rad_s;
         let unbounded = |nu: f64, iterations| SupBound {
             value: f64::INFINITY,
@@ -1072,6 +1146,7 @@ impl WeightedSampled {
         // centred on the peak (h' ≈ 0, h'' < 0) a box settles at a width
         // set by the curvature, not by tol^{1/3}.
         let mut stack: Vec<(Node, Node, Option<Node>)> = Vec::with_capacity(64);
+        let mut bufs = [[Iv::point(0.0); MAX_COEFFS]; 4];
         let mut peak = Node::at(best.0);
         stack.push((Node::at(0.0), Node::at(1.0), Some(peak)));
         let mut iterations = 0;
@@ -1095,7 +1170,7 @@ impl WeightedSampled {
                     return Ok(unbounded(best.0, iterations));
                 }
             }
-            let (bound, vertex) = self.box_bound(&a, &m, &b, Iv::point(level));
+            let (bound, vertex) = self.box_bound(&a, &m, &b, Iv::point(level), &mut bufs);
             if bound <= 0.0 {
                 continue;
             }

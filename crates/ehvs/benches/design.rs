@@ -12,8 +12,9 @@
 //! - `sampled/…` (issue 14): constraints (24)–(25) certified on the sampled
 //!   loop of the paper's gains at T = 0.1 s (`design::sampled`): the ZOH
 //!   preparation once per plant and sample time (`loop_new`), one
-//!   certified supremum (`sup_ws_s`), `gamma` (stability + both suprema,
-//!   what a min-max tuner calls per candidate) and the full `check`.
+//!   certified supremum (`sup_ws_s`), `gamma` (stability + both certified
+//!   suprema), `gamma_estimate` (the same uncertified, for a tuner's inner
+//!   loop) and the full `check`.
 //!   Run alone with `cargo bench -p ehvs --bench design -- sampled
 //!   --warm-up-time 1 --measurement-time 3`.
 #![allow(missing_docs)]
@@ -65,6 +66,9 @@ fn benches(c: &mut Criterion) {
     });
     g.bench_function("gamma", |b| {
         b.iter(|| lp.gamma(black_box(&PidGains::PAPER), &w, &opts).unwrap())
+    });
+    g.bench_function("gamma_estimate", |b| {
+        b.iter(|| lp.gamma_estimate(black_box(&PidGains::PAPER), &w).unwrap())
     });
     g.bench_function("check", |b| {
         b.iter(|| {

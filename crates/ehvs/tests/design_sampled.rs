@@ -116,6 +116,15 @@ fn certified_bounds_bracket_the_reference() {
                 bound.peak_rad_s
             );
         }
+        // The uncertified estimate finds the same peaks here.
+        let e = lp.gamma_estimate(&g, &w).unwrap();
+        let gmax = c.ws_s.unwrap().upper_bound.max(c.wt_t.unwrap().upper_bound);
+        let glo = c.ws_s.unwrap().value.max(c.wt_t.unwrap().value);
+        assert!(
+            e.stable && e.value <= gmax && e.value >= glo * (1.0 - 1e-12),
+            "{}: {e:?}",
+            r.name
+        );
         // |z|max from the roots of χ (companion eigenvalues): a cluster of
         // poles near z = 1 limits them to ~1e-12; ln|z|/T divides by T.
         let s = &c.stability;

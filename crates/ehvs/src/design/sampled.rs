@@ -39,14 +39,16 @@
 //! # For the tuner (item 6)
 //! [`SampledLoop::gamma`] returns `γ = max(‖W_S S_d‖, ‖W_T T_d‖)` with its
 //! certified bounds (`+∞` for a loop that is not certified stable), the
-//! quantity a min-max search minimises. [`max_feasible_ts`] searches the
-//! largest sample time at which given gains meet both constraints.
+//! quantity a min-max search minimises; [`SampledLoop::gamma_estimate`] is
+//! the same without the certificates of the norms, for the inner loop of
+//! a search. [`max_feasible_ts`] searches the largest sample time at which
+//! given gains meet both constraints.
 
 use ehvs_core::pid::{Integrator, Pid, PidError, PidGains};
 use ehvs_core::structure::StructureKind;
 use ehvs_lti::{
     C2dMethod, Complex64, Discretize, LtiError, Poly, SchurStability, SupBound, SupOptions, Tf,
-    schur_stability, weighted_sampled_sup,
+    WeightedSampled, schur_stability, weighted_sampled_sup,
 };
 
 use super::DesignError;
@@ -283,6 +285,21 @@ pub struct SampledGamma {
     pub stable: bool,
 }
 
+/// `γ` and `|z|max` of one set of gains without the certificate of the
+/// norms ([`SampledLoop::gamma_estimate`]); stability is still certified.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GammaEstimate {
+    /// `max(|W_S S_d|, |W_T T_d|)` at the best points found (binary64; a
+    /// lower bound up to rounding; `+∞` unless stable).
+    pub value: f64,
+    /// The constraint that attains it (`None` unless stable).
+    pub binding: Option<Binding>,
+    /// `|z|max` of the sampled loop.
+    pub max_pole_abs: f64,
+    /// Whether the loop is certified stable.
+    pub stable: bool,
+}
+
 /// The sampled loop of one plant at one [`SampledSpec`], prepared once
 /// (the ZOH discretisation) and evaluated for any gains.
 #[derive(Debug, Clone, PartialEq)]
@@ -502,6 +519,50 @@ impl SampledLoop {
         Ok(SampledGamma {
             value: s.value.max(t.value),
             upper_bound: s.upper_bound.max(t.upper_bound),
+            binding: Some(binding),
+            max_pole_abs,
+            stable: true,
+        })
+    }
+}
+
+impl SampledLoop {
+    /// [`SampledLoop::gamma`] without the certificates of the two norms
+    /// ([`WeightedSampled::estimate`]: a grid and Brent refinement, about
+    /// a tenth of the cost): for the inner loop of a min-max search, whose
+    /// result is then certified with [`SampledLoop::gamma`].
+    ///
+    /// # Errors
+    /// As [`SampledLoop::gamma`].
+    pub fn gamma_estimate(
+        &self,
+        gains: &PidGains,
+        w: &Weights,
+    ) -> Result<GammaEstimate, DesignError> {
+        let cl = self.closed_loop(gains)?;
+        let verdict = schur_stability(&cl.char_poly)?;
+        let max_pole_abs = cl
+            .char_poly
+            .roots()?
+            .iter()
+            .fold(0.0_f64, |m, p| m.max(p.norm()));
+        if verdict != SchurStability::Stable {
+            return Ok(GammaEstimate {
+                value: f64::INFINITY,
+                binding: None,
+                max_pole_abs,
+                stable: false,
+            });
+        }
+        let s = WeightedSampled::new(w.ws(), &cl.s_d)?.estimate();
+        let t = WeightedSampled::new(w.wt(), &cl.t_d)?.estimate();
+        let binding = if s.value >= t.value {
+            Binding::Sensitivity
+        } else {
+            Binding::Complementary
+        };
+        Ok(GammaEstimate {
+            value: s.value.max(t.value),
             binding: Some(binding),
             max_pole_abs,
             stable: true,
