@@ -71,7 +71,7 @@
 //! # What is exact, what is bounded, and why the bound holds
 //! - `h(m)`, `h'(m)`, `h''(m)` and the enclosures of `h''`, `h'''` over the
 //!   box are computed in interval arithmetic with outward rounding
-//!   ([`crate::interval`]): every coefficient of `P_W, Q_W, P_F, Q_F`, their
+//!   (`interval.rs`, outward-rounded): every coefficient of `P_W, Q_W, P_F, Q_F`, their
 //!   Taylor coefficients about the box's point (the enclosures over the box
 //!   are centered forms of these), the products and chain rules,
 //!   `Ω = π/T` (π enclosed between two binary64 numbers) and the arguments
@@ -85,11 +85,11 @@
 //!   relative plus the argument's own rounding), and `f64::mul_add` is a
 //!   correctly rounded fused multiply-add (IEEE 754; used once per call for
 //!   the error-free products).
-//! - `upper_bound` is then a proven upper bound of `γ`: the final level
-//!   `√L` when every box was settled ([`SupStop::Certified`],
-//!   [`SupStop::RoundingLimited`]), otherwise the maximum of `√L` and an
-//!   interval bound `√(A/B)` over every box left
-//!   ([`SupStop::MaxIterations`]; possibly `+∞`). `value` is a proven lower
+//! - `upper_bound` is then a proven upper bound of `γ`: the maximum of the
+//!   final level `√L` and of an interval bound `√(A/B)` over every box not
+//!   settled by a Taylor bound (boxes left at [`SupStop::MaxIterations`],
+//!   boxes too narrow to split at [`SupStop::RoundingLimited`]; possibly
+//!   `+∞`); at [`SupStop::Certified`] it is `√L`. `value` is a proven lower
 //!   bound: the interval enclosure of `|W F|` at `peak_rad_s`, rounded
 //!   down. Certified means `upper_bound/value − 1 ≤ tol` plus the width of
 //!   that point enclosure (1e-16–1e-13 in the tests).
@@ -167,14 +167,18 @@ impl SupOptions {
 /// Why the branch and bound stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SupStop {
-    /// Every box was settled at the level `upper_bound`: the gap is `tol`.
+    /// Every box was settled at the level `upper_bound`: the gap
+    /// `upper_bound/value − 1` is `tol` plus the width of the point
+    /// enclosure at the peak.
     Certified,
     /// `max_iter` boxes were examined; `upper_bound` also covers the boxes
     /// left, by a cruder interval bound.
     MaxIterations,
-    /// Some boxes could not be settled before they became too narrow to
-    /// split in binary64 (a tolerance near rounding); `upper_bound` covers
-    /// them by a cruder interval bound.
+    /// Every box was settled, but somewhere the point enclosure of `|W F|`
+    /// itself reached the level (the coefficients' conditioning, not the
+    /// search, limits the certificate), so the level was raised above it,
+    /// or a box too narrow to split was covered by the cruder interval
+    /// bound: `upper_bound` is proven, the gap exceeds `tol`.
     RoundingLimited,
     /// The supremum is infinite (a pole on the stability boundary inside
     /// the band): both bounds are `+∞`.

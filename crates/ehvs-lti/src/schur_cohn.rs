@@ -8,7 +8,7 @@
 //! `p` is Schur stable iff `|k| < 1` and the degree-`n−1` polynomial
 //! `(p(z) − k·p*(z))/z`, with `p*` the reversed polynomial, i.e. the
 //! coefficients `a_j − k·a_{n−j}` for `j = 0 … n−1`, is Schur stable.
-//! Every step is evaluated on intervals ([`crate::interval`]) that enclose
+//! Every step is evaluated on intervals (`interval.rs`, outward-rounded) that enclose
 //! the exact values for the given binary64 coefficients:
 //! - every `|k|` certified `< 1`: [`SchurStability::Stable`];
 //! - at the first `|k|` that is not, if it is certified `> 1`:

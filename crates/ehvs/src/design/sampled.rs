@@ -6,7 +6,7 @@
 //! # The loop
 //! With sample time `T` (`ts_s`):
 //! * plant: `P_d(z) = N_P/D_P`, the ZOH discretisation of `P(s)`
-//!   ([`ehvs_lti::c2d`], [`C2dMethod::Zoh`]: exact for the held command);
+//!   ([`ehvs_lti::c2d()`], [`C2dMethod::Zoh`]: exact for the held command);
 //! * controller: `K_d(z) = N_K/D_K` of [`Pid::discrete_tf`], the transfer
 //!   function of the recursion [`Pid::step`] runs (integral rule
 //!   [`Integrator`], derivative by backward Euler through the filter `τ_f`,
