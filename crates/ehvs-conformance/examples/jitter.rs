@@ -129,16 +129,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     .build(Sampling::new(ts, duration)?)?
     .samples();
-    let range = reference
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
     let spec = ControllerSpec::section5(StructureKind::Parallel);
     let rig_config = RigConfig::default();
 
     // The in-process simulation.
-    let (mut c_sim, _) = spec.build(ts, 10.0, range)?;
+    let (mut c_sim, _) = spec.build(ts, 10.0, &reference)?;
     let sim = simulate(
         &mut c_sim,
         &mut VirtualRig::new(&rig_config, seed)?,
@@ -167,7 +162,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         io_s: Vec::with_capacity(cycles + 2),
     };
     io.connect()?;
-    let (mut c, _) = spec.build(ts, 10.0, range)?;
+    let (mut c, _) = spec.build(ts, 10.0, &reference)?;
     let mut config = LoopConfig::new(ts, time_scale, 0.0);
     config.spin = Duration::from_micros(spin_us as u64);
     config.realtime_priority = realtime_priority;

@@ -79,7 +79,7 @@
 
 use core::fmt;
 
-use crate::actuator::VoltRange;
+use crate::actuator::{ActuatorError, VoltRange};
 use crate::envelope::InverseEnvelope;
 use crate::feedforward::{Branch, Feedforward, FfOutput};
 
@@ -190,13 +190,9 @@ pub enum InverseError {
         /// The play index j of the first non-finite value.
         j: usize,
     },
-    /// The actuator range is not finite with `min_v < max_v`.
-    InvalidRange {
-        /// Lower limit, V.
-        min_v: f64,
-        /// Upper limit, V.
-        max_v: f64,
-    },
+    /// The actuator range is rejected ([`VoltRange::validate`]); printed
+    /// as its cause.
+    Range(ActuatorError),
     /// Input and output slices of a batch function differ in length.
     LengthMismatch {
         /// Input length.
@@ -217,7 +213,7 @@ impl InverseError {
             | Self::ZeroSlope { field }
             | Self::DerivedOverflow { field, .. } => Some(*field),
             Self::TooManyPlays { .. } => Some(ParamField::N),
-            Self::InvalidRange { .. } | Self::LengthMismatch { .. } => None,
+            Self::Range(_) | Self::LengthMismatch { .. } => None,
         }
     }
 }
@@ -234,10 +230,7 @@ impl fmt::Display for InverseError {
                 f,
                 "{field} is too large: threshold or weight of play j = {j} overflows"
             ),
-            Self::InvalidRange { min_v, max_v } => write!(
-                f,
-                "actuator range [{min_v}, {max_v}] V must be finite with min < max"
-            ),
+            Self::Range(e) => write!(f, "{e}"),
             Self::LengthMismatch { input, output } => write!(
                 f,
                 "input has {input} samples but output/measurement has {output}"
@@ -547,7 +540,7 @@ impl InversePi {
     ///
     /// # Errors
     /// Any [`InverseError`] of [`InversePiParams::validate`], and
-    /// [`InverseError::InvalidRange`] where [`VoltRange::validate`] fails.
+    /// [`InverseError::Range`] where [`VoltRange::validate`] fails.
     pub fn new(params: InversePiParams, range: VoltRange) -> Result<Self, InverseError> {
         // Same checks and order as `InversePiParams::validate`, but each
         // exponential of eq. (5) is computed once.
@@ -566,10 +559,7 @@ impl InversePi {
             a[j] = a[j - 1] + g[j];
             b[j] = b[j - 1] + g[j] * q[j];
         }
-        range.validate().map_err(|_| InverseError::InvalidRange {
-            min_v: range.min_v,
-            max_v: range.max_v,
-        })?;
+        range.validate().map_err(InverseError::Range)?;
         // Validated above, so these cannot fail.
         let env = [
             InverseEnvelope::new(params.a_l).map_err(|_| InverseError::ZeroSlope {

@@ -33,16 +33,19 @@
 //! the inverse model; with it the loop K sees is P_n again and the H∞ design
 //! holds. On a monotone branch (plays engaged) that slope is
 //! `c_v/c_y · (g₀ + Σ g_j) · dγ⁻¹/dw`, which varies along the trajectory; a
-//! constant k_v is used. It is an explicit parameter; its documented default
-//! comes from the inverse model itself through [`feedforward_slope`], the mean
-//! of the rising- and falling-branch secant slopes over a range of flows.
-//! Recommended range: a narrow band around the middle of the tracked flows
-//! (e.g. 40–60 % of the span). For the paper's atanh envelopes the slope is
-//! smallest near the centre of the envelope domain, so a k_v taken there
-//! makes the loop gain of the feedback at most the designed one elsewhere on
-//! the trajectory (a conservative choice for an integral-dominated PID: a
-//! gain reduction slows the loop but does not destabilise it). [`PidOnly`]
-//! uses the same k_v to turn the flow-unit PID into volts.
+//! constant k_v is used. It is an explicit parameter. Two measurements come
+//! from the inverse model itself:
+//! * [`trajectory_slope`]: the |Δr|-weighted mean of dΦ̂⁻¹/dr along the
+//!   reference as it will run (the default of `ehvs`): the loop gain the PID
+//!   sees averages to the designed one over the run;
+//! * [`feedforward_slope`]: the mean of the rising- and falling-branch
+//!   secant slopes over a band of flows. For the paper's atanh envelopes the
+//!   slope is smallest near the centre of the envelope domain, so a k_v
+//!   taken there (e.g. 40–60 % of the span) makes the loop gain at most the
+//!   designed one elsewhere (conservative: slower, not less stable, for an
+//!   integral-dominated PID).
+//!
+//! [`PidOnly`] uses the same k_v to turn the flow-unit PID into volts.
 //!
 //! # The cascade reproduces the chattering
 //!
@@ -150,6 +153,18 @@ pub enum StructureError {
         /// Falling-branch secant slope, V per L/min.
         falling_v_per_lpm: f64,
     },
+    /// The reference never moves between two unsaturated samples, so no
+    /// slope can be measured along it.
+    StillReference {
+        /// Samples of the reference.
+        samples: usize,
+    },
+    /// The inverse model's mean slope along the reference is not finite
+    /// and > 0.
+    NonPositiveTrajectorySlope {
+        /// The measured mean slope, V per L/min.
+        kv_v_per_lpm: f64,
+    },
 }
 
 impl fmt::Display for StructureError {
@@ -177,6 +192,14 @@ impl fmt::Display for StructureError {
             } => write!(
                 f,
                 "feedforward slope is not positive (rising {rising_v_per_lpm}, falling {falling_v_per_lpm} V per L/min)"
+            ),
+            Self::StillReference { samples } => write!(
+                f,
+                "the reference does not move over its {samples} samples outside saturation: no slope to measure"
+            ),
+            Self::NonPositiveTrajectorySlope { kv_v_per_lpm } => write!(
+                f,
+                "the inverse model's mean slope along the reference is {kv_v_per_lpm} V per L/min: must be finite and > 0"
             ),
         }
     }
@@ -799,5 +822,79 @@ pub fn feedforward_slope<F: Feedforward>(
         rising_v_per_lpm,
         falling_v_per_lpm,
         saturated_samples,
+    })
+}
+
+/// The inverse model's mean slope along a reference: k_v as the loop sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectorySlope {
+    /// k_v = Σ Δv·sign(Δr) / Σ |Δr| over the steps used, V per L/min: the
+    /// mean of the secant slopes Δv/Δr weighted by |Δr|.
+    pub kv_v_per_lpm: f64,
+    /// Σ |Δr| over the steps used, L/min.
+    pub path_lpm: f64,
+    /// Steps used (Δr ≠ 0, neither end saturated).
+    pub steps_used: usize,
+    /// Steps left out because the feedforward saturated at either end.
+    pub saturated_steps: usize,
+}
+
+/// Measures the mean slope dΦ̂⁻¹/dr of a feedforward along the reference
+/// `reference_lpm` as it will run: the feedforward is reset, driven through
+/// every sample (so the plays take the branch the run takes), and reset
+/// again. Each step k → k+1 with Δr ≠ 0 and neither output saturated adds
+/// its secant slope Δv/Δr with weight |Δr|, so
+/// `k_v = Σ Δv·sign(Δr) / Σ |Δr|`. Then a PID correction of u_fb L/min moves
+/// the valve on average as the same change of the inverse model's input
+/// would along that trajectory, and the loop gain the PID sees averages to
+/// the designed one. Cost: one feedforward step per sample, no allocation.
+///
+/// # Errors
+/// [`StructureError::StillReference`] if no step is usable (a constant or
+/// fully saturated reference); [`StructureError::NonPositiveTrajectorySlope`]
+/// if the mean is not finite and > 0.
+pub fn trajectory_slope<F: Feedforward>(
+    ff: &mut F,
+    reference_lpm: &[f64],
+) -> Result<TrajectorySlope, StructureError> {
+    ff.reset();
+    let (mut num_v, mut path_lpm) = (0.0_f64, 0.0_f64);
+    let (mut steps_used, mut saturated_steps) = (0_usize, 0_usize);
+    let mut prev: Option<(f64, FfOutput)> = None;
+    for &r in reference_lpm {
+        if !r.is_finite() {
+            prev = None;
+            continue;
+        }
+        let out = ff.step(r);
+        if let Some((r0, o0)) = prev {
+            let dr = r - r0;
+            if dr != 0.0 {
+                if o0.saturated || out.saturated {
+                    saturated_steps += 1;
+                } else {
+                    num_v += (out.v - o0.v) * dr.signum();
+                    path_lpm += dr.abs();
+                    steps_used += 1;
+                }
+            }
+        }
+        prev = Some((r, out));
+    }
+    ff.reset();
+    if steps_used == 0 {
+        return Err(StructureError::StillReference {
+            samples: reference_lpm.len(),
+        });
+    }
+    let kv_v_per_lpm = num_v / path_lpm;
+    if !(kv_v_per_lpm.is_finite() && kv_v_per_lpm > 0.0) {
+        return Err(StructureError::NonPositiveTrajectorySlope { kv_v_per_lpm });
+    }
+    Ok(TrajectorySlope {
+        kv_v_per_lpm,
+        path_lpm,
+        steps_used,
+        saturated_steps,
     })
 }

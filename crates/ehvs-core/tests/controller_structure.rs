@@ -8,6 +8,7 @@ use ehvs_core::pid::{Pid, PidGains};
 use ehvs_core::structure::{
     Cascade, ControlOutput, Controller, DEFAULT_CASCADE_U_LIMITS_LPM, FeedforwardOnly, Parallel,
     PidOnly, Structure, StructureError, StructureKind, UnknownStructure, feedforward_slope,
+    trajectory_slope,
 };
 
 mod controller_support;
@@ -391,5 +392,50 @@ fn slope_of_an_affine_inverse_is_its_gain() {
     assert!(matches!(
         feedforward_slope(&mut decreasing, 0.0, 1.0, 10),
         Err(StructureError::NonPositiveSlope { .. })
+    ));
+}
+
+#[test]
+fn trajectory_slope_by_hand() {
+    // Backlash inverse v = 0.5 r ± 0.2 (Left: +, the start branch) along the
+    // triangle 0, 1, …, 4, 3, …, 0: the rising steps give 4 × 0.5 V, the
+    // reversal 4 → 3 gives −0.5 − 0.4 V, the other falling steps −0.5 V
+    // each, so k_v = (2.0 + 0.9 + 1.5) / 8 = 0.55 V per L/min.
+    let mut ff = BacklashInverse {
+        affine: AffineFf::new(0.5, 0.0),
+        half_width_v: 0.2,
+    };
+    let r = [0.0, 1.0, 2.0, 3.0, 4.0, 3.0, 2.0, 1.0, 0.0];
+    let s = trajectory_slope(&mut ff, &r).unwrap();
+    assert!(close(s.kv_v_per_lpm, 0.55), "{s:?}");
+    assert!(close(s.path_lpm, 8.0));
+    assert_eq!((s.steps_used, s.saturated_steps), (8, 0));
+    // Repeated samples and non-finite ones add nothing.
+    let r = [0.0, 0.0, 1.0, f64::NAN, 1.0, 2.0, 2.0];
+    let s = trajectory_slope(&mut AffineFf::new(0.8125, 1.0), &r).unwrap();
+    assert!(close(s.kv_v_per_lpm, 0.8125) && close(s.path_lpm, 2.0), "{s:?}");
+}
+
+#[test]
+fn trajectory_slope_leaves_out_saturated_steps() {
+    // v = r clamped to [0, 5] V along 1 … 9 L/min: the steps that reach the
+    // clamp are left out, the others all have slope 1.
+    let r: Vec<f64> = (0..=40).map(|k| 1.0 + 0.2 * f64::from(k)).collect();
+    let mut ff = SaturatingFf {
+        inner: AffineFf::new(1.0, 0.0),
+        lo_v: 0.0,
+        hi_v: 5.0,
+    };
+    let s = trajectory_slope(&mut ff, &r).unwrap();
+    assert!(s.saturated_steps > 0, "{s:?}");
+    assert!(close(s.kv_v_per_lpm, 1.0), "{s:?}");
+    let mut still = AffineFf::new(1.0, 0.0);
+    assert!(matches!(
+        trajectory_slope(&mut still, &[2.0; 5]),
+        Err(StructureError::StillReference { samples: 5 })
+    ));
+    assert!(matches!(
+        trajectory_slope(&mut AffineFf::new(-1.0, 0.0), &r),
+        Err(StructureError::NonPositiveTrajectorySlope { .. })
     ));
 }

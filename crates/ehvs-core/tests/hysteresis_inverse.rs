@@ -197,7 +197,7 @@ fn validation_names_the_field() {
         },
     )
     .unwrap_err();
-    assert!(matches!(e, InverseError::InvalidRange { .. }));
+    assert!(matches!(e, InverseError::Range(_)));
     assert_eq!(ParamField::AL(1).to_string(), "a_l[1]");
     assert_eq!(
         InverseError::ZeroSlope {

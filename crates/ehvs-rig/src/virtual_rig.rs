@@ -285,7 +285,8 @@ pub fn default_inverse() -> InversePiParams {
 // |a₂z − a₃| = 0.904 over the data (never clamped). As feedforward on the
 // Section 5.1 triangle (noise-free): tracking RMS 0.0680 L/min, max
 // 0.365 L/min, no saturated sample; mean slope over 40–60 % of 0–9.6 L/min
-// (the default k_v) 0.53181 V per L/min. The constants are fixed here; a
+// 0.53181 V per L/min, along the whole triangle (the default k_v of
+// `ehvs::sim`) 0.65989 V per L/min. The constants are fixed here; a
 // later change to the fit procedure may return a slightly different optimum
 // (test `rig_identify::default_inverse_is_the_documented_fit` pins these
 // constants by their objective on the data, not the procedure).

@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
         ("closed_loop_cascade", StructureKind::Cascade),
     ] {
         let (mut controller, _) = ControllerSpec::section5(kind)
-            .build(config.ts_s, config.actuator.full_scale_v, (0.0, 9.6))
+            .build(config.ts_s, config.actuator.full_scale_v, &y_d)
             .expect("valid controller");
         let mut rig = VirtualRig::new(&config, 1).expect("valid rig");
         group.bench_function(name, |b| {
@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     let (mut controller, _) = ControllerSpec::section5(StructureKind::Parallel)
-        .build(config.ts_s, config.actuator.full_scale_v, (0.0, 9.6))
+        .build(config.ts_s, config.actuator.full_scale_v, &y_d)
         .expect("valid controller");
     let mut rig = VirtualRig::new(&config, 1).expect("valid rig");
     group.bench_function("closed_loop_parallel_recorded", |b| {

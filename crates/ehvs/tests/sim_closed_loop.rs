@@ -72,7 +72,7 @@ fn controller_reads_y_k_then_the_rig_holds_v_k() {
 fn recorded_run_matches_its_samples_and_metrics() {
     let cfg = RigConfig::default();
     let (mut c, _) = ControllerSpec::section5(StructureKind::Parallel)
-        .build(cfg.ts_s, 10.0, (0.0, 9.6))
+        .build(cfg.ts_s, 10.0, &kv_ramp())
         .unwrap();
     let y_d: Vec<f64> = (0..300)
         .map(|k| 4.0 + 3.0 * (0.05 * f64::from(k)).sin())
@@ -93,7 +93,7 @@ fn recorded_run_matches_its_samples_and_metrics() {
 fn run_csv_round_trips() {
     let cfg = RigConfig::default();
     let (mut c, _) = ControllerSpec::section5(StructureKind::Cascade)
-        .build(cfg.ts_s, 10.0, (0.0, 9.6))
+        .build(cfg.ts_s, 10.0, &kv_ramp())
         .unwrap();
     let y_d: Vec<f64> = (0..200).map(|k| 0.048 * f64::from(k)).collect();
     let run = simulate(&mut c, &mut VirtualRig::new(&cfg, 11).unwrap(), &y_d);
@@ -154,7 +154,7 @@ proptest! {
         seed in 0u64..100,
     ) {
         let cfg = RigConfig::default();
-        let (mut c, _) = ControllerSpec::section5(structure).build(cfg.ts_s, 10.0, (0.0, 9.6)).unwrap();
+        let (mut c, _) = ControllerSpec::section5(structure).build(cfg.ts_s, 10.0, &kv_ramp()).unwrap();
         let run = simulate(&mut c, &mut VirtualRig::new(&cfg, seed).unwrap(), &y_d);
         for col in [&run.y_lpm, &run.y_true_lpm, &run.u_ff_v, &run.u_fb_lpm, &run.v_v] {
             prop_assert!(col.iter().all(|x| x.is_finite()));
@@ -162,4 +162,12 @@ proptest! {
         prop_assert!(run.v_v.iter().all(|v| v.abs() <= 10.0));
         prop_assert!(run.metrics(&MetricsConfig::default()).is_ok());
     }
+}
+
+/// A 0–9.6 L/min up-and-down ramp: the reference k_v is measured along in
+/// these tests (the controller under test runs other references).
+fn kv_ramp() -> Vec<f64> {
+    (0..=192)
+        .map(|k| 9.6 - (0.1 * f64::from(k) - 9.6).abs())
+        .collect()
 }

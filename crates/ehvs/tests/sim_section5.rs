@@ -43,6 +43,26 @@ use ehvs::sim::{
 
 const SEEDS: [u64; 3] = [1, 2, 3];
 
+/// k_v along a one-peak triangle without saturation, from three outputs of
+/// the inverse model: the |Δr|-weighted mean of the secants telescopes to
+/// ((v_peak − v_0) + (v_peak − v_end)) / ((r_peak − r_0) + (r_peak − r_end)).
+fn kv_by_telescoping(y_d: &[f64]) -> f64 {
+    use ehvs::core::actuator::VoltRange;
+    use ehvs::core::inverse::InversePi;
+    let mut ff = InversePi::new(ehvs::rig::default_inverse(), VoltRange { min_v: -10.0, max_v: 10.0 }).unwrap();
+    let peak = y_d.iter().enumerate().fold(0, |k, (i, &r)| if r > y_d[k] { i } else { k });
+    let v: Vec<_> = y_d.iter().map(|&r| ff.step(r)).collect();
+    assert!(v.iter().all(|o| !o.saturated), "the identity needs no saturation");
+    let (r0, rp, re) = (y_d[0], y_d[peak], y_d[y_d.len() - 1]);
+    let (v0, vp, ve) = (v[0].v, v[peak].v, v[y_d.len() - 1].v);
+    let kv = ((vp - v0) + (vp - ve)) / ((rp - r0) + (rp - re));
+    // Rounding of the two sums differs; agree to 1e-12, then compare exactly
+    // against the library's own value as computed the same way.
+    let lib = ehvs::core::structure::trajectory_slope(&mut ff, y_d).unwrap().kv_v_per_lpm;
+    assert!((kv - lib).abs() <= 1e-12 * kv, "{kv} vs {lib}");
+    lib
+}
+
 fn run(kind: ScenarioKind, structure: StructureKind, seed: u64) -> ehvs::sim::ScenarioRun {
     run_with(kind, structure, Integrator::Tustin, seed)
 }
@@ -150,8 +170,7 @@ fn cascade_chatters_parallel_does_not() {
         assert!(mp.true_tracking_rms_lpm.unwrap() <= mc.true_tracking_rms_lpm.unwrap());
         assert!(mp.tracking_max_lpm <= mc.tracking_max_lpm, "seed {seed}");
         assert_eq!(mp.saturated_samples, 0);
-        let kv = p.kv_v_per_lpm.unwrap();
-        assert!((kv - 0.531_808).abs() < 1e-6, "{kv}");
+        assert_eq!(p.kv_v_per_lpm, Some(kv_by_telescoping(&p.run.y_d_lpm)));
         assert_eq!(c.kv_v_per_lpm, None);
     }
 }

@@ -24,7 +24,6 @@ use anyhow::Result;
 use clap::Args;
 use ehvs::data::inverse_file::read_inverse_file;
 use ehvs::data::pid_file::read_pid_file;
-use ehvs::signal::min_max;
 use ehvs::sim::{ControllerSpec, Metrics, MetricsConfig, Scenario, Series, sample_reference};
 use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
 use ehvs_runtime::session::SessionReport;
@@ -90,7 +89,7 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
         integrator: args.integrator.into(),
         kv_v_per_lpm: None,
     };
-    let (mut controller, _kv) = spec.build(ts, COMMAND_FULL_SCALE_V, min_max(&y_d))?;
+    let (mut controller, _kv) = spec.build(ts, COMMAND_FULL_SCALE_V, &y_d)?;
     run_session(
         args.modbus,
         ts,

@@ -28,13 +28,8 @@ pub fn reference(samples: usize) -> Vec<f64> {
 
 /// The parallel controller `ehvs simulate` builds for `reference`.
 pub fn controller(reference: &[f64]) -> Structure<InversePi> {
-    let range = reference
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
     ControllerSpec::section5(StructureKind::Parallel)
-        .build(TS, 10.0, range)
+        .build(TS, 10.0, reference)
         .unwrap()
         .0
 }

@@ -280,10 +280,7 @@ impl HysteresisFit {
     /// # Errors
     /// [`IdentError::Inverse`] for an invalid range.
     pub fn with_range(mut self, range: VoltRange) -> Result<Self, IdentError> {
-        range.validate().map_err(|_| InverseError::InvalidRange {
-            min_v: range.min_v,
-            max_v: range.max_v,
-        })?;
+        range.validate().map_err(InverseError::Range)?;
         self.range = range;
         Ok(self)
     }

@@ -23,13 +23,17 @@
 //! time, and the valve command is limited to the rig's analog output range.
 //!
 //! # k_v, the parallel structure's PID scaling (V per L/min)
-//! Unless given, k_v is the inverse model's own mean slope
-//! ([`ehvs_core::structure::feedforward_slope`], rising and falling secants)
-//! over [`KV_BAND`] = the middle 40–60 % of the reference's range, as the
-//! core crate recommends: then a correction of u_fb L/min at the PID's
-//! output moves the valve as a change of u_fb in the inverse model's input
-//! would, and the loop the PID sees is the compensated plant it was
-//! designed on.
+//! Unless given, k_v is the inverse model's own mean slope along the
+//! reference that will run ([`ehvs_core::structure::trajectory_slope`]):
+//! Φ̂⁻¹ is driven through the reference from reset, and k_v is the
+//! |Δr|-weighted mean of its secant slopes Δv/Δr, steps where it saturates
+//! left out. Then a correction of u_fb L/min at the PID's output moves the
+//! valve, on average over the run, as a change of u_fb in the inverse
+//! model's input would, and the loop the PID sees is on average the
+//! compensated plant it was designed on. A reference that does not move
+//! (a constant) has no trajectory; k_v is then the mean secant slope over a
+//! 1 L/min band centred on it ([`ehvs_core::structure::feedforward_slope`],
+//! [`KV_BAND`] of that band).
 
 use std::fmt;
 use std::str::FromStr;
@@ -39,7 +43,7 @@ use ehvs_core::inverse::{InverseError, InversePi, InversePiParams};
 use ehvs_core::pid::{Integrator, Pid, PidError, PidGains};
 use ehvs_core::structure::{
     Cascade, FeedforwardOnly, Parallel, PidOnly, Structure, StructureError, StructureKind,
-    feedforward_slope,
+    feedforward_slope, trajectory_slope,
 };
 
 use super::closed_loop::{Run, simulate};
@@ -47,8 +51,8 @@ use super::metrics::{Metrics, MetricsConfig, MetricsError};
 use crate::rig::{DisturbanceSpec, RigConfig, RigError, VirtualRig, default_inverse};
 use crate::signal::{Sampling, Signal, SignalError, SignalSpec};
 
-/// The band of the reference range over which the default k_v is measured:
-/// from 40 % to 60 % of (min, max).
+/// The band over which k_v is measured for a reference that does not move:
+/// from 40 % to 60 % of a 1 L/min band centred on it.
 pub const KV_BAND: (f64, f64) = (0.4, 0.6);
 
 /// Steps per ramp of the default k_v measurement.
@@ -246,8 +250,8 @@ pub struct ControllerSpec {
     pub gains: PidGains,
     /// How the PID's integral is discretised.
     pub integrator: Integrator,
-    /// k_v, V per L/min, for `fb` and `parallel`; `None`: measured from the
-    /// inverse model over [`KV_BAND`] of the reference.
+    /// k_v, V per L/min, for `fb` and `parallel`; `None`: the inverse
+    /// model's mean slope along the reference (see the module docs).
     pub kv_v_per_lpm: Option<f64>,
 }
 
@@ -275,35 +279,41 @@ impl ControllerSpec {
         }
     }
 
-    /// The k_v of the spec for a reference spanning `range_lpm` = (min,
-    /// max): the given one, or the inverse model's mean slope over
-    /// [`KV_BAND`] of the range (of a 1 L/min range centred on it if the
-    /// range is narrower).
+    /// The k_v of the spec for the reference `reference_lpm`: the given
+    /// one, or the inverse model's mean slope along the reference; for a
+    /// reference that does not move, the mean slope over [`KV_BAND`] of a
+    /// 1 L/min band centred on it.
     ///
     /// # Errors
     /// [`SimError::Inverse`] for bad parameters, [`SimError::Structure`] if
     /// the slope is not positive.
     pub fn kv_v_per_lpm(
         &self,
-        range_lpm: (f64, f64),
+        reference_lpm: &[f64],
         volt_range: VoltRange,
     ) -> Result<f64, SimError> {
         if let Some(kv) = self.kv_v_per_lpm {
             return Ok(kv);
         }
-        let (lo, hi) = range_lpm;
-        let mid = 0.5 * (lo + hi);
-        let span = (hi - lo).max(1.0);
-        let band = (
-            mid + (KV_BAND.0 - 0.5) * span,
-            mid + (KV_BAND.1 - 0.5) * span,
-        );
         let mut ff = InversePi::new(self.inverse, volt_range)?;
-        Ok(feedforward_slope(&mut ff, band.0, band.1, KV_STEPS)?.kv_v_per_lpm)
+        match trajectory_slope(&mut ff, reference_lpm) {
+            Ok(s) => Ok(s.kv_v_per_lpm),
+            Err(StructureError::StillReference { .. }) => {
+                let (lo, hi) = crate::signal::min_max(reference_lpm);
+                let mid = 0.5 * (lo + hi);
+                let span = (hi - lo).max(1.0);
+                let band = (
+                    mid + (KV_BAND.0 - 0.5) * span,
+                    mid + (KV_BAND.1 - 0.5) * span,
+                );
+                Ok(feedforward_slope(&mut ff, band.0, band.1, KV_STEPS)?.kv_v_per_lpm)
+            }
+            Err(e) => Err(e.into()),
+        }
     }
 
     /// Builds the controller for sample time `ts_s`, the valve range
-    /// ±`full_scale_v` and a reference spanning `range_lpm`; returns it
+    /// ±`full_scale_v` and the reference `reference_lpm`; returns it
     /// with the k_v used (`None` for `ff` and `cascade`, which have none).
     ///
     /// # Errors
@@ -312,7 +322,7 @@ impl ControllerSpec {
         &self,
         ts_s: f64,
         full_scale_v: f64,
-        range_lpm: (f64, f64),
+        reference_lpm: &[f64],
     ) -> Result<(Structure<InversePi>, Option<f64>), SimError> {
         let actuator = Actuator::new(-full_scale_v, full_scale_v)?;
         let volt_range = actuator.range();
@@ -326,14 +336,14 @@ impl ControllerSpec {
             ),
             StructureKind::Cascade => (Structure::Cascade(Cascade::new(ff, pid, actuator)), None),
             StructureKind::PidOnly => {
-                let kv = self.kv_v_per_lpm(range_lpm, volt_range)?;
+                let kv = self.kv_v_per_lpm(reference_lpm, volt_range)?;
                 (
                     Structure::PidOnly(PidOnly::new(pid, actuator, kv)?),
                     Some(kv),
                 )
             }
             StructureKind::Parallel => {
-                let kv = self.kv_v_per_lpm(range_lpm, volt_range)?;
+                let kv = self.kv_v_per_lpm(reference_lpm, volt_range)?;
                 (
                     Structure::Parallel(Parallel::new(ff, pid, actuator, kv)?),
                     Some(kv),
@@ -403,9 +413,8 @@ pub fn run_reference(
             "sample {k} = {v} is not finite"
         )));
     }
-    let range = crate::signal::min_max(reference_lpm);
     let mut rig = VirtualRig::new(config, seed)?;
-    let (mut c, kv) = controller.build(config.ts_s, config.actuator.full_scale_v, range)?;
+    let (mut c, kv) = controller.build(config.ts_s, config.actuator.full_scale_v, reference_lpm)?;
     let run = simulate(&mut c, &mut rig, reference_lpm);
     let metrics = run.metrics(metrics)?;
     Ok(ScenarioRun {
