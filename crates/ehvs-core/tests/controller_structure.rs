@@ -413,7 +413,10 @@ fn trajectory_slope_by_hand() {
     // Repeated samples and non-finite ones add nothing.
     let r = [0.0, 0.0, 1.0, f64::NAN, 1.0, 2.0, 2.0];
     let s = trajectory_slope(&mut AffineFf::new(0.8125, 1.0), &r).unwrap();
-    assert!(close(s.kv_v_per_lpm, 0.8125) && close(s.path_lpm, 2.0), "{s:?}");
+    assert!(
+        close(s.kv_v_per_lpm, 0.8125) && close(s.path_lpm, 2.0),
+        "{s:?}"
+    );
 }
 
 #[test]

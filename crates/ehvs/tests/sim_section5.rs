@@ -49,16 +49,31 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 fn kv_by_telescoping(y_d: &[f64]) -> f64 {
     use ehvs::core::actuator::VoltRange;
     use ehvs::core::inverse::InversePi;
-    let mut ff = InversePi::new(ehvs::rig::default_inverse(), VoltRange { min_v: -10.0, max_v: 10.0 }).unwrap();
-    let peak = y_d.iter().enumerate().fold(0, |k, (i, &r)| if r > y_d[k] { i } else { k });
+    let mut ff = InversePi::new(
+        ehvs::rig::default_inverse(),
+        VoltRange {
+            min_v: -10.0,
+            max_v: 10.0,
+        },
+    )
+    .unwrap();
+    let peak = y_d
+        .iter()
+        .enumerate()
+        .fold(0, |k, (i, &r)| if r > y_d[k] { i } else { k });
     let v: Vec<_> = y_d.iter().map(|&r| ff.step(r)).collect();
-    assert!(v.iter().all(|o| !o.saturated), "the identity needs no saturation");
+    assert!(
+        v.iter().all(|o| !o.saturated),
+        "the identity needs no saturation"
+    );
     let (r0, rp, re) = (y_d[0], y_d[peak], y_d[y_d.len() - 1]);
     let (v0, vp, ve) = (v[0].v, v[peak].v, v[y_d.len() - 1].v);
     let kv = ((vp - v0) + (vp - ve)) / ((rp - r0) + (rp - re));
     // Rounding of the two sums differs; agree to 1e-12, then compare exactly
     // against the library's own value as computed the same way.
-    let lib = ehvs::core::structure::trajectory_slope(&mut ff, y_d).unwrap().kv_v_per_lpm;
+    let lib = ehvs::core::structure::trajectory_slope(&mut ff, y_d)
+        .unwrap()
+        .kv_v_per_lpm;
     assert!((kv - lib).abs() <= 1e-12 * kv, "{kv} vs {lib}");
     lib
 }
