@@ -315,6 +315,32 @@ pub struct RealtimeArgs {
     /// Write one CSV row per cycle to this file, as the run goes.
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
+    /// Device profile (device.toml) of any Modbus TCP or RTU device, instead of --modbus.
+    #[arg(long, value_name = "FILE", conflicts_with = "modbus")]
+    pub device: Option<PathBuf>,
+    /// Stop (exit status 3) once more than N cycles faulted.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64))]
+    pub max_faults: Option<u64>,
+    /// Stop (exit status 3) once more than N sample slips were seen.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64))]
+    pub max_slips: Option<u64>,
+    /// Serve a live view of the run at http://ADDR/ (IP:PORT; 127.0.0.1:0: any free port).
+    #[arg(long, value_name = "ADDR", value_parser = address)]
+    pub dashboard: Option<SocketAddr>,
+}
+
+/// A Modbus TCP address `HOST:PORT` (a host name is resolved at connect).
+///
+/// # Errors
+/// No `:PORT`, a port that is not 1..=65535, or an empty host.
+pub fn host_port(text: &str) -> Result<String, String> {
+    let text = text.trim();
+    let bad = || format!("`{text}` is not HOST:PORT (e.g. 127.0.0.1:5020 or localhost:5020)");
+    let (host, port) = text.rsplit_once(':').ok_or_else(bad)?;
+    match port.parse::<u16>() {
+        Ok(p) if p > 0 && !host.is_empty() => Ok(text.to_owned()),
+        _ => Err(bad()),
+    }
 }
 
 #[cfg(test)]

@@ -15,7 +15,7 @@ mod realtime;
 mod view;
 
 use commands::{
-    analyze, demo, design, experiment, hinf, identify, rig_server, run, signal, simulate,
+    analyze, demo, design, device, experiment, hinf, identify, rig_server, run, signal, simulate,
 };
 
 /// Precise flow control of electro-hydraulic valve systems.
@@ -37,8 +37,10 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// The virtual rig as a Modbus TCP server, on its own clock (hardware in the loop).
     RigServer(rig_server::RigServerArgs),
-    /// The controller in real time against a rig over Modbus TCP.
+    /// The controller in real time against a rig over Modbus TCP or RTU (--modbus or --device).
     Run(run::RunArgs),
+    /// Check a device profile against its device: read once, raw and scaled values.
+    Device(device::DeviceArgs),
     /// Write an excitation file: triangle, PRBS or sine (paper defaults).
     Signal(signal::SignalArgs),
     /// Run an excitation file on the virtual rig (or a rig over Modbus TCP) and write the measurement.
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(args, o),
         Command::RigServer(args) => rig_server::run(args, o),
         Command::Run(args) => run::run(args, o),
+        Command::Device(args) => device::run(args, o),
         Command::Signal(args) => signal::run(args, o),
         Command::Experiment(args) => experiment::run(args, o),
         Command::Identify(args) => identify::run(args, o),

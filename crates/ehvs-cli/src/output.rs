@@ -136,10 +136,15 @@ impl Out {
     }
 }
 
-/// The exit of a subcommand: its error as one line on stderr and status 2,
-/// or a failed stdout as one line and status 1, or success.
+/// The exit of a subcommand: its error as one line on stderr and status 2
+/// (a [`Status`]: its line and its own status), or a failed stdout as one line and status 1, or success.
 pub fn finish(out: Out, result: Result<()>) -> ExitCode {
     match (result, out.failed) {
+        (Err(e), _) if e.downcast_ref::<Status>().is_some() => {
+            let status = e.downcast_ref::<Status>().map_or(2, |s| s.code);
+            eprintln!("ehvs: {}", one_line(&e));
+            ExitCode::from(status)
+        }
         (Err(e), _) => {
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(2)
@@ -151,6 +156,25 @@ pub fn finish(out: Out, result: Result<()>) -> ExitCode {
         (Ok(()), None) => ExitCode::SUCCESS,
     }
 }
+
+/// A command that ended with an exit status of its own (a real-time run
+/// stopped by a signal, or over its fault limit: `crate::realtime`), and
+/// the line that says why, printed on stderr as `ehvs: …`.
+#[derive(Debug)]
+pub struct Status {
+    /// The exit status.
+    pub code: u8,
+    /// Why, one line.
+    pub message: String,
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Status {}
 
 /// The error and its causes on one line, `outer: inner: …` (anyhow's
 /// alternate form). Every library error either prints its cause or returns

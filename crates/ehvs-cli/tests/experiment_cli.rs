@@ -205,7 +205,7 @@ fn bad_input_is_one_line_exit_2_and_no_file() {
         ),
         (
             &["--signal", s(&tri), "--modbus", "localhost"],
-            "--modbus: `localhost` is not an address",
+            "--modbus: `localhost` is not HOST:PORT",
         ),
         (
             &["--signal", s(&tri), "--modbus", &closed, "--seed", "2"],

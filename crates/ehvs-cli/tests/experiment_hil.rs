@@ -1,7 +1,9 @@
 //! `ehvs experiment --modbus` against `ehvs rig-server` on loopback (T_s
 //! 0.1 s at time scale 10: a 10 ms cycle) writes the same file, byte for
 //! byte, as `ehvs experiment` on the virtual rig with the server's seed:
-//! the open-loop triangle and the PRBS through the inverse model.
+//! the open-loop triangle and the PRBS through the inverse model. So does
+//! `--device` with a profile file that carries the native map's
+//! information (the shipped ehvs-native.toml at the server's address).
 //!
 //! Byte equality needs a run without an I/O fault (a stall of the loaded
 //! machine past the 4 ms timeout: such a run writes no file and ends with an
@@ -21,20 +23,27 @@ mod runtime_support;
 use std::path::Path;
 
 use ehvs::data::csv::read_table;
-use runtime_support::{Server, ehvs, serial};
+use runtime_support::{Server, ehvs, native_profile_at, serial};
 
 const SEED: u64 = 5;
 
-fn experiment_over_modbus(signal: &Path, out: &Path) -> String {
+fn experiment_over_modbus(signal: &Path, out: &Path, profile: Option<&Path>) -> String {
     let mut last = String::new();
     for attempt in 1..=3 {
         let server = Server::start("127.0.0.1:0", 10.0, SEED);
-        let o = ehvs()
-            .args(["experiment", "--signal", signal.to_str().unwrap()])
-            .args(["--out", out.to_str().unwrap()])
-            .args(["--modbus", &server.addr.to_string(), "--time-scale", "10"])
-            .output()
-            .unwrap();
+        let mut c = ehvs();
+        c.args(["experiment", "--signal", signal.to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap(), "--time-scale", "10"])
+            // Slips are judged below, not by the strict default.
+            .args(["--max-slips", "1000"]);
+        match profile {
+            Some(p) => {
+                native_profile_at(p, server.addr, &[]);
+                c.arg("--device").arg(p)
+            }
+            None => c.args(["--modbus", &server.addr.to_string()]),
+        };
+        let o = c.output().unwrap();
         let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
         let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
         if o.status.success() && (stdout.contains(" 0 sample slips") || attempt == 3) {
@@ -42,7 +51,7 @@ fn experiment_over_modbus(signal: &Path, out: &Path) -> String {
         }
         // Only a faulted or slipped run may be repeated.
         assert!(
-            o.status.success() || stderr.contains("measurement is incomplete"),
+            o.status.success() || stderr.contains("not written"),
             "{stdout}{stderr}"
         );
         eprintln!("attempt {attempt}: {stdout}{stderr}");
@@ -78,11 +87,17 @@ fn modbus_experiments_equal_the_virtual_rig() {
     ]);
     let prbs = p("prbs.csv");
     ok(&["signal", "prbs", "--out", prbs.to_str().unwrap()]);
-    for (signal, kind) in [(&tri, "open-loop"), (&prbs, "compensated")] {
+    let native = p("native.toml");
+    for (signal, kind, profile) in [
+        (&tri, "open-loop", None),
+        (&prbs, "compensated", None),
+        (&prbs, "compensated", Some(native.as_path())),
+    ] {
         let (real, virt) = (p("real.csv"), p("virtual.csv"));
-        let stdout = experiment_over_modbus(signal, &real);
+        let stdout = experiment_over_modbus(signal, &real, profile);
+        let place = if profile.is_some() { "" } else { "127.0.0.1:" };
         assert!(
-            stdout.contains(&format!("{kind} experiment on 127.0.0.1:")),
+            stdout.contains(&format!("{kind} experiment on {place}")),
             "{stdout}"
         );
         ok(&[

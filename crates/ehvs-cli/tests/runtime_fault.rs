@@ -1,5 +1,6 @@
 //! Issue 9 acceptance, faults: the rig server is killed in the middle of a
-//! run and comes back on the same port; and a run is ended by SIGTERM.
+//! run and comes back on the same port; and a run is ended by SIGTERM
+//! (exit status 143).
 //!
 //! Checked on the log and on the rig: one complete row per cycle (none
 //! lost), the fault rows flagged `io_error` and `safe` with the safe
@@ -134,8 +135,12 @@ fn sigterm_writes_the_safe_command_and_keeps_every_row() {
         .unwrap();
     assert!(kill.success());
     let out = run.wait_output(Duration::from_secs(20));
-    let stdout = success_stdout(&out);
-    assert!(stdout.contains("stopped by signal"), "{stdout}");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // 143: stopped by SIGTERM, after the safe command (crate::realtime).
+    assert_eq!(out.status.code(), Some(143), "{stdout}{stderr}");
+    assert!(stdout.contains("stopped by SIGTERM"), "{stdout}");
+    assert!(stderr.contains("stopped by SIGTERM"), "{stderr}");
     let rows = read_log(&log);
     let cycles = number_after(&stdout, "ehvs run:") as usize;
     assert_eq!(rows.len(), cycles, "every cycle run is logged");

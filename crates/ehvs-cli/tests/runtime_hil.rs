@@ -219,7 +219,7 @@ fn bad_flags_and_no_rig_are_one_line_errors() {
             "--pid",
             pid,
         ],
-        "--modbus: `localhost` is not an address",
+        "--modbus: `localhost` is not HOST:PORT",
     );
     assert_bad(
         &["rig-server", "--listen", "nowhere"],

@@ -1,13 +1,18 @@
-//! A real-time session against a rig over Modbus TCP: what `ehvs run` and
-//! `ehvs experiment --modbus` do around the loop.
+//! A real-time session against a rig over Modbus TCP or RTU, through any
+//! device profile: what `ehvs run` and `ehvs experiment --modbus|--device`
+//! do around the loop.
 //!
 //! ```text
-//! Session::builder(addr, ts_s).time_scale(x).safe_v(v).log(path).stop_on_signals().build()?
-//!   .run(&mut controller, &reference, |event| …)?
+//! Session::builder(addr, ts_s)            ehvs's own map at addr (--modbus)
+//! Session::for_profile(profile, ts_s)     any device profile (--device)
+//!   .time_scale(x).safe_v(v).log(path).stop_on_signals().build()?
+//!   .run(&mut controller, &reference, |event| …)?     (run_with: one more observer)
 //!
-//!   connect (per-call timeout 0.4 of the wall period)
-//!   device check: the rig's sample time and step period against the loop's → events
-//!   Ctrl-C / SIGTERM → stop flag (only if asked: the handlers are process-wide)
+//!   connect (per-call timeout: the profile's, at most 0.4 of the wall period)
+//!   device check: a device that publishes its timing (the native map's
+//!     identity block) must have the loop's sample time and step period,
+//!     else SessionError::Timing before anything is written
+//!   Ctrl-C / SIGTERM → stop flag, its cause kept (only if asked: the handlers are process-wide)
 //!   create the log, then the loop (control_loop::run_loop), one row per cycle
 //!   the safe command at exit (the loop's); a run that could not write it is an error
 //! ```
@@ -26,12 +31,13 @@ use std::time::Duration;
 
 use ehvs_core::structure::Controller;
 
-use crate::control_loop::{LoopConfig, LoopError, LoopReport, run_loop};
+use crate::control_loop::{CycleObserver, LoopConfig, LoopError, LoopReport, NoObserver, run_loop};
 use crate::io::{Io as _, IoError};
 use crate::log::CsvLog;
 use crate::modbus_client::{ModbusConfig, ModbusIo};
-use crate::register_map::DeviceInfo;
-use crate::stop::{StopFlag, stop_on_signals};
+use crate::profile::{DeviceProfile, Link};
+use crate::register_map::{DeviceInfo, native_profile};
+use crate::stop::{StopCause, StopFlag, stop_on_signals};
 use crate::tracking::TrackingRecorder;
 
 /// The per-call I/O timeout as a fraction of the wall period: a read and a
@@ -46,22 +52,6 @@ pub enum SessionEvent {
     Connected {
         /// The rig's device information block, if it has one.
         device: Option<DeviceInfo>,
-    },
-    /// The rig's sample time is not the loop's: its samples will not align
-    /// with the loop's cycles.
-    SampleTimeMismatch {
-        /// The rig's sample time, s.
-        rig_ts_s: f64,
-        /// The loop's sample time, s.
-        loop_ts_s: f64,
-    },
-    /// The rig steps at another wall-clock period than the loop (another
-    /// time scale).
-    StepPeriodMismatch {
-        /// Wall time between the rig's steps, s.
-        rig_tick_s: f64,
-        /// The loop's wall period, s.
-        loop_period_s: f64,
     },
     /// The loop starts: the log (if any) is created.
     Started {
@@ -82,6 +72,8 @@ pub struct SessionReport {
     pub config: LoopConfig,
     /// y_d, y, v, branch and saturation of every cycle with a reading.
     pub tracking: TrackingRecorder,
+    /// Why the run was stopped before its last cycle, if it was.
+    pub stop: Option<StopCause>,
 }
 
 /// Why a session could not run, or ended badly.
@@ -96,12 +88,29 @@ pub enum SessionError {
     #[error("modbus client: {0}")]
     Client(std::io::Error),
     /// The rig could not be reached; nothing was run.
-    #[error("{addr}: {error}")]
+    #[error("{device}: {error}")]
     Connect {
-        /// The rig's address.
-        addr: SocketAddr,
+        /// The rig's address (TCP) or serial line (RTU).
+        device: String,
         /// The connection's error.
         error: IoError,
+    },
+    /// The device publishes a sample time or step period that is not the
+    /// loop's: its samples would not align with the cycles. Nothing was
+    /// written.
+    #[error(
+        "{device}: the device's {what} is {device_s} s, the loop's {loop_s} s{hint}",
+        hint = if *what == "step period" { " (pass the rig server's --time-scale)" } else { " (pass the device's --ts)" }
+    )]
+    Timing {
+        /// The rig's address or serial line.
+        device: String,
+        /// `sample time` or `step period` (wall time between steps).
+        what: &'static str,
+        /// What the device publishes, s.
+        device_s: f64,
+        /// The loop's, s.
+        loop_s: f64,
     },
     /// The signal handlers could not be installed; nothing was run.
     #[error("signal handlers: {0}")]
@@ -128,10 +137,10 @@ pub enum SessionError {
         report: Box<SessionReport>,
     },
     /// The run ended, but the safe command could not be written at exit.
-    #[error("{addr}: the safe command {safe_v} V could not be written at exit")]
+    #[error("{device}: the safe command {safe_v} V could not be written at exit")]
     SafeNotWritten {
-        /// The rig's address.
-        addr: SocketAddr,
+        /// The rig's address or serial line.
+        device: String,
         /// The safe command, V.
         safe_v: f64,
         /// The run.
@@ -156,10 +165,12 @@ impl SessionError {
 /// Builds a [`Session`].
 #[derive(Debug, Clone)]
 pub struct SessionBuilder {
-    addr: SocketAddr,
+    profile: DeviceProfile,
+    /// The timeout is the loop's (0.4 of the period), not the profile's.
+    loop_timeout: bool,
     ts_s: f64,
     time_scale: f64,
-    safe_v: f64,
+    safe_v: Option<f64>,
     log: Option<PathBuf>,
     stop: StopFlag,
     signals: bool,
@@ -173,10 +184,11 @@ impl SessionBuilder {
         self
     }
 
-    /// The command on a fault and at exit, V (default 0).
+    /// The command on a fault and at exit, V (default: the profile's
+    /// `safe_v`; 0 V for the native map).
     #[must_use]
     pub fn safe_v(mut self, safe_v: f64) -> Self {
-        self.safe_v = safe_v;
+        self.safe_v = Some(safe_v);
         self
     }
 
@@ -209,23 +221,28 @@ impl SessionBuilder {
     /// # Errors
     /// [`SessionError::Config`] for a sample time or time scale that is not
     /// finite and > 0 or a wall period outside 100 µs..=1 day, or a safe
-    /// command beyond ±10 V.
+    /// command outside the profile's `[min_v, max_v]` (±10 V for the
+    /// native map).
     pub fn build(self) -> Result<Session, SessionError> {
-        let config = LoopConfig::new(self.ts_s, self.time_scale, self.safe_v);
+        let command = &self.profile.command;
+        let safe_v = self.safe_v.unwrap_or(command.safe_v);
+        let config = LoopConfig::new(self.ts_s, self.time_scale, safe_v);
         let period = config.period().map_err(SessionError::Config)?;
-        let command = crate::register_map::native_profile().command;
-        if !(self.safe_v.is_finite()
-            && self.safe_v >= command.min_v
-            && self.safe_v <= command.max_v)
-        {
+        if !(safe_v.is_finite() && safe_v >= command.min_v && safe_v <= command.max_v) {
             return Err(SessionError::Config(LoopError::Config {
                 field: "safe_v",
-                value: self.safe_v,
-                requirement: "finite and within ±10 V",
+                value: safe_v,
+                requirement: "finite and within the device's [min_v, max_v]",
             }));
         }
+        let loop_timeout = period.mul_f64(TIMEOUT_FRACTION);
+        let timeout = if self.loop_timeout {
+            loop_timeout
+        } else {
+            self.profile.timeout.min(loop_timeout)
+        };
         Ok(Session {
-            addr: self.addr,
+            profile: self.profile.with_timeout(timeout),
             config,
             period,
             log: self.log,
@@ -239,7 +256,7 @@ impl SessionBuilder {
 /// docs](self)).
 #[derive(Debug, Clone)]
 pub struct Session {
-    addr: SocketAddr,
+    profile: DeviceProfile,
     config: LoopConfig,
     period: Duration,
     log: Option<PathBuf>,
@@ -248,24 +265,59 @@ pub struct Session {
 }
 
 impl Session {
-    /// A session against the rig at `addr` at sample time `ts_s` (s).
+    /// A session against ehvs's own register map at `addr` at sample time
+    /// `ts_s` (s), each call bounded by 0.4 of the wall period.
     #[must_use]
     pub fn builder(addr: SocketAddr, ts_s: f64) -> SessionBuilder {
+        Self::native(addr.to_string(), ts_s)
+    }
+
+    /// As [`builder`](Self::builder) at `HOST:PORT` (a host name is
+    /// resolved at each connect: `localhost:5020`).
+    #[must_use]
+    pub fn native(address: impl Into<String>, ts_s: f64) -> SessionBuilder {
+        let mut b = Self::for_profile(native_profile().with_tcp_address(address), ts_s);
+        b.loop_timeout = true;
+        b
+    }
+
+    /// A session against the device of `profile` (TCP or RTU) at sample
+    /// time `ts_s` (s); each call is bounded by the profile's timeout, at
+    /// most 0.4 of the wall period.
+    #[must_use]
+    pub fn for_profile(profile: DeviceProfile, ts_s: f64) -> SessionBuilder {
         SessionBuilder {
-            addr,
+            profile,
+            loop_timeout: false,
             ts_s,
             time_scale: 1.0,
-            safe_v: 0.0,
+            safe_v: None,
             log: None,
             stop: StopFlag::new(),
             signals: false,
         }
     }
 
-    /// The rig's address.
+    /// The device: `HOST:PORT` (TCP) or the serial line (RTU).
     #[must_use]
-    pub fn addr(&self) -> SocketAddr {
-        self.addr
+    pub fn device(&self) -> String {
+        match &self.profile.link {
+            Link::Tcp { address } => address.clone(),
+            Link::Rtu(serial) => serial.path.clone(),
+        }
+    }
+
+    /// The profile the session uses (with the timeout it applies).
+    #[must_use]
+    pub fn profile(&self) -> &DeviceProfile {
+        &self.profile
+    }
+
+    /// The stop flag the loop polls (its [`StopFlag::cause`] says whether
+    /// a signal ended the run).
+    #[must_use]
+    pub fn stop_flag(&self) -> &StopFlag {
+        &self.stop
     }
 
     /// The loop's configuration.
@@ -295,18 +347,38 @@ impl Session {
         &self,
         controller: &mut C,
         reference_lpm: &[f64],
+        on_event: impl FnMut(&SessionEvent),
+    ) -> Result<SessionReport, SessionError> {
+        self.run_with(controller, reference_lpm, &mut NoObserver, on_event)
+    }
+
+    /// As [`run`](Self::run), handing every cycle to `observer` too (after
+    /// the log and the tracking series; a progress line, a live view). An
+    /// observer's error stops the loop like the log's
+    /// ([`SessionError::LogWrite`]).
+    ///
+    /// # Errors
+    /// As [`run`](Self::run), and [`SessionError::Timing`] before anything
+    /// runs.
+    pub fn run_with<C: Controller + Send + ?Sized>(
+        &self,
+        controller: &mut C,
+        reference_lpm: &[f64],
+        observer: &mut (dyn CycleObserver + Send),
         mut on_event: impl FnMut(&SessionEvent),
     ) -> Result<SessionReport, SessionError> {
-        let addr = self.addr;
-        let timeout = self.period.mul_f64(TIMEOUT_FRACTION);
-        let mut io =
-            ModbusIo::new(ModbusConfig::new(addr, timeout)).map_err(SessionError::Client)?;
-        io.connect()
-            .map_err(|error| SessionError::Connect { addr, error })?;
+        let name = self.device();
+        let mut io = ModbusIo::new(ModbusConfig::from_profile(self.profile.clone()))
+            .map_err(SessionError::Client)?;
+        io.connect().map_err(|error| SessionError::Connect {
+            device: name.clone(),
+            error,
+        })?;
         let device = io.device_info();
         on_event(&SessionEvent::Connected { device });
-        if let Some(event) = device.and_then(|d| self.device_check(&d)) {
-            on_event(&event);
+        if let Some(e) = device.and_then(|d| self.device_check(&d)) {
+            // Leave the device as it was found: nothing was written.
+            return Err(e);
         }
         if self.signals {
             stop_on_signals(self.stop.clone()).map_err(SessionError::Signals)?;
@@ -332,7 +404,7 @@ impl Session {
                 &mut io,
                 reference_lpm,
                 config,
-                &mut (&mut log, &mut tracking),
+                &mut ((&mut log, &mut tracking), observer),
                 &self.stop,
             ),
             None => run_loop(
@@ -340,11 +412,12 @@ impl Session {
                 &mut io,
                 reference_lpm,
                 config,
-                &mut tracking,
+                &mut (&mut tracking, observer),
                 &self.stop,
             ),
         };
         let report = |loop_report: LoopReport, tracking: TrackingRecorder| SessionReport {
+            stop: self.stop.cause().filter(|_| loop_report.stopped),
             loop_report,
             config: *config,
             tracking,
@@ -352,7 +425,7 @@ impl Session {
         match result {
             Ok(r) if r.final_safe_written => Ok(report(r, tracking)),
             Ok(r) => Err(SessionError::SafeNotWritten {
-                addr,
+                device: name,
                 safe_v: config.safe_v,
                 report: Box::new(report(r, tracking)),
             }),
@@ -374,21 +447,21 @@ impl Session {
     }
 
     /// A mismatch between the rig's published timing and the loop's.
-    fn device_check(&self, info: &DeviceInfo) -> Option<SessionEvent> {
+    fn device_check(&self, info: &DeviceInfo) -> Option<SessionError> {
         let ts_s = self.config.ts_s;
         let period_s = self.period.as_secs_f64();
         // The device publishes whole µs.
         let off = |a: f64, b: f64| (a - b).abs() > 1e-6 * b.max(1e-9) + 1e-6;
+        let timing = |what, device_s, loop_s| SessionError::Timing {
+            device: self.device(),
+            what,
+            device_s,
+            loop_s,
+        };
         if off(info.rig_ts_s, ts_s) {
-            Some(SessionEvent::SampleTimeMismatch {
-                rig_ts_s: info.rig_ts_s,
-                loop_ts_s: ts_s,
-            })
+            Some(timing("sample time", info.rig_ts_s, ts_s))
         } else if off(Duration::from_secs_f64(info.tick_s).as_secs_f64(), period_s) {
-            Some(SessionEvent::StepPeriodMismatch {
-                rig_tick_s: info.tick_s,
-                loop_period_s: period_s,
-            })
+            Some(timing("step period", info.tick_s, period_s))
         } else {
             None
         }
@@ -468,15 +541,47 @@ mod tests {
     }
 
     #[test]
-    fn a_run_logs_every_cycle_and_reports_the_device_and_the_timing() {
+    fn another_time_scale_or_sample_time_is_an_error_before_any_write() {
+        let srv = server(20.0);
+        // The loop at time scale 10 against a rig at 20: the step periods
+        // differ (5 ms and 10 ms of wall time).
+        let session = Session::builder(srv.local_addr(), 0.1)
+            .time_scale(10.0)
+            .build()
+            .unwrap();
+        let e = session.run(&mut Constant, &[1.0; 20], |_| ()).unwrap_err();
+        assert!(
+            matches!(e, SessionError::Timing { what: "step period", device_s, loop_s, .. }
+                if (device_s - 0.005).abs() < 1e-9 && (loop_s - 0.01).abs() < 1e-9),
+            "{e}"
+        );
+        let session = Session::builder(srv.local_addr(), 0.01)
+            .time_scale(2.0)
+            .build()
+            .unwrap();
+        let e = session.run(&mut Constant, &[1.0; 20], |_| ()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SessionError::Timing {
+                    what: "sample time",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("--ts"), "{e}");
+        assert_eq!(srv.shutdown().writes, 0, "nothing was written");
+    }
+
+    #[test]
+    fn a_run_logs_every_cycle_and_reports_the_device() {
         let srv = server(20.0);
         let dir = std::env::temp_dir().join(format!("ehvs-session-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let log = dir.join("run.csv");
-        // The loop at time scale 10 against a rig at 20: the step periods
-        // differ.
         let session = Session::builder(srv.local_addr(), 0.1)
-            .time_scale(10.0)
+            .time_scale(20.0)
             .safe_v(0.5)
             .log(&log)
             .build()
@@ -489,13 +594,8 @@ mod tests {
             events[0],
             SessionEvent::Connected { device: Some(_) }
         ));
-        assert!(
-            matches!(events[1], SessionEvent::StepPeriodMismatch { rig_tick_s, loop_period_s }
-                if (rig_tick_s - 0.005).abs() < 1e-9 && (loop_period_s - 0.01).abs() < 1e-9),
-            "{events:?}"
-        );
         assert!(matches!(
-            events[2],
+            events[1],
             SessionEvent::Started { cycles: 20, .. }
         ));
         assert_eq!((r.loop_report.cycles, r.loop_report.planned), (20, 20));

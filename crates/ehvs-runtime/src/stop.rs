@@ -1,12 +1,46 @@
 //! Stop requests: a shared flag the control loop and the rig server poll,
-//! and [`stop_on_signals`], which sets it on Ctrl-C (SIGINT) or SIGTERM.
+//! and [`stop_on_signals`], which sets it on Ctrl-C (SIGINT) or SIGTERM
+//! and keeps which of them it was ([`StopFlag::cause`]: the exit status
+//! of `ehvs run` says how the run ended).
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicU8, Ordering};
 
-/// A shared stop request (cheap to clone; all clones see one flag).
+/// Why a stop was requested.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopCause {
+    /// [`StopFlag::request`] (by the program itself).
+    Requested,
+    /// SIGINT (Ctrl-C).
+    Interrupt,
+    /// SIGTERM.
+    Terminate,
+}
+
+impl StopCause {
+    fn code(self) -> u8 {
+        match self {
+            Self::Requested => 1,
+            Self::Interrupt => 2,
+            Self::Terminate => 15,
+        }
+    }
+
+    /// The signal's name, or "stop request".
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Requested => "stop request",
+            Self::Interrupt => "SIGINT",
+            Self::Terminate => "SIGTERM",
+        }
+    }
+}
+
+/// A shared stop request (cheap to clone; all clones see one flag). The
+/// first cause set is kept.
 #[derive(Debug, Clone, Default)]
-pub struct StopFlag(Arc<AtomicBool>);
+pub struct StopFlag(Arc<AtomicU8>);
 
 impl StopFlag {
     /// A flag not yet requested.
@@ -17,13 +51,32 @@ impl StopFlag {
 
     /// Requests a stop.
     pub fn request(&self) {
-        self.0.store(true, Ordering::SeqCst);
+        self.request_by(StopCause::Requested);
+    }
+
+    /// Requests a stop for `cause` (kept only if no stop was requested
+    /// before).
+    pub fn request_by(&self, cause: StopCause) {
+        let _ = self
+            .0
+            .compare_exchange(0, cause.code(), Ordering::SeqCst, Ordering::SeqCst);
     }
 
     /// True once a stop was requested.
     #[must_use]
     pub fn is_requested(&self) -> bool {
-        self.0.load(Ordering::SeqCst)
+        self.0.load(Ordering::SeqCst) != 0
+    }
+
+    /// Why the stop was requested, if it was.
+    #[must_use]
+    pub fn cause(&self) -> Option<StopCause> {
+        match self.0.load(Ordering::SeqCst) {
+            0 => None,
+            2 => Some(StopCause::Interrupt),
+            15 => Some(StopCause::Terminate),
+            _ => Some(StopCause::Requested),
+        }
     }
 }
 
@@ -53,16 +106,39 @@ pub fn stop_on_signals(flag: StopFlag) -> std::io::Result<()> {
     std::thread::Builder::new()
         .name("ehvs-signals".into())
         .spawn(move || {
-            rt.block_on(async move {
+            let cause = rt.block_on(async move {
                 #[cfg(unix)]
-                tokio::select! {
-                    _ = interrupt.recv() => {},
-                    _ = terminate.recv() => {},
-                }
+                let cause = tokio::select! {
+                    _ = interrupt.recv() => StopCause::Interrupt,
+                    _ = terminate.recv() => StopCause::Terminate,
+                };
                 #[cfg(not(unix))]
-                let _ = tokio::signal::ctrl_c().await;
+                let cause = {
+                    let _ = tokio::signal::ctrl_c().await;
+                    StopCause::Interrupt
+                };
+                cause
             });
-            flag.request();
+            flag.request_by(cause);
         })?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_cause_is_kept_by_every_clone() {
+        let flag = StopFlag::new();
+        assert_eq!(flag.cause(), None);
+        assert!(!flag.is_requested());
+        let other = flag.clone();
+        other.request_by(StopCause::Terminate);
+        flag.request_by(StopCause::Interrupt);
+        flag.request();
+        assert!(flag.is_requested());
+        assert_eq!(flag.cause(), Some(StopCause::Terminate));
+        assert_eq!(other.cause().map(StopCause::name), Some("SIGTERM"));
+    }
 }

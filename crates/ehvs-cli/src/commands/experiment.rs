@@ -15,14 +15,17 @@
 //! `--seed` seeds every noise source (one seed per repetition gives the
 //! paper's repeated PRBS runs).
 //!
-//! With `--modbus ADDR` the experiment runs in real time against the rig
-//! at ADDR instead (the loop of `ehvs run`, row k reading y(k) and writing
-//! v(k), as on the virtual rig). A cycle that faulted has no reading, so a
-//! run with any faulted cycle writes no output file (its `--log` keeps
-//! every cycle) and ends with an error.
+//! With `--modbus ADDR` (ehvs's own register map) or `--device
+//! device.toml` (any device through its profile) the experiment runs in
+//! real time against that rig instead (the loop of `ehvs run`, row k
+//! reading y(k) and writing v(k), as on the virtual rig). A cycle that
+//! faulted has no reading and a slipped sample is not the rig's next one,
+//! so the limits are strict by default (`--max-faults 0 --max-slips 0`):
+//! the first fault or slip stops the run after the safe command, writes no
+//! output file (its `--log` keeps every cycle) and exits with status 3
+//! ([`crate::realtime`]).
 
-use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 use clap::Args;
@@ -33,12 +36,13 @@ use ehvs::data::inverse_file::read_inverse_file;
 use ehvs::rig::{RigConfig, default_inverse};
 use ehvs::signal::min_max;
 use ehvs::sim::{ControllerSpec, Excitation, SimError, check_commands, run_experiment};
+use ehvs_runtime::profile::DeviceProfile;
 use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
 use serde::Serialize;
 
-use crate::args::{RealtimeArgs, RigArgs, address, non_negative};
-use crate::output::{Layout, Out, outln};
-use crate::realtime::run_session;
+use crate::args::{RealtimeArgs, RigArgs, host_port, non_negative};
+use crate::output::{Layout, Out, Status, outln};
+use crate::realtime::{Limits, LiveInfo, Plan, Target, run_session};
 
 /// Arguments of `ehvs experiment`.
 #[derive(Debug, Args)]
@@ -46,6 +50,8 @@ use crate::realtime::run_session;
     mut_arg("time_scale", |a| a.help("With --modbus: rig seconds per wall second; must match the rig server's [default: 1]")),
     mut_arg("safe_v", |a| a.help("With --modbus: valve command on a fault and at exit, V [default: 0]")),
     mut_arg("log", |a| a.help("With --modbus: one CSV row per cycle (as `ehvs run --log`)")),
+    mut_arg("max_faults", |a| a.help("With --modbus: stop (exit status 3) once more than N cycles faulted [default: 0]")),
+    mut_arg("max_slips", |a| a.help("With --modbus: stop (exit status 3) once more than N sample slips were seen [default: 0]")),
 )]
 pub struct ExperimentArgs {
     /// Excitation CSV (from `ehvs signal`): columns t and either v (valve
@@ -65,10 +71,10 @@ pub struct ExperimentArgs {
     /// Standard deviation of the sensor's white noise, L/min [default: the rig's, 0.05].
     #[arg(long, value_name = "LPM", allow_negative_numbers = true, value_parser = non_negative)]
     noise_std: Option<f64>,
-    /// Run against the rig at this Modbus TCP address (IP:PORT) in real
-    /// time instead of on the virtual rig.
-    #[arg(long, value_name = "ADDR", value_parser = address)]
-    modbus: Option<SocketAddr>,
+    /// Run against the rig with ehvs's register map at this Modbus TCP
+    /// address (HOST:PORT) in real time instead of on the virtual rig.
+    #[arg(long, value_name = "ADDR", value_parser = host_port)]
+    modbus: Option<String>,
     #[command(flatten)]
     realtime: RealtimeArgs,
     /// Print a JSON summary instead of text.
@@ -100,8 +106,20 @@ impl Controller for OpenLoop {
 enum Rig {
     /// The virtual rig with this configuration.
     Virtual(Box<RigConfig>),
-    /// The rig at this Modbus TCP address.
-    Modbus(SocketAddr),
+    /// The rig with ehvs's map at this Modbus TCP address.
+    Modbus(String),
+    /// The device of this profile, read from this file.
+    Device(PathBuf, Box<DeviceProfile>),
+}
+
+impl Rig {
+    fn target(&self) -> Option<Target<'_>> {
+        match self {
+            Self::Virtual(_) => None,
+            Self::Modbus(addr) => Some(Target::Modbus(addr)),
+            Self::Device(path, _) => Some(Target::Device(path)),
+        }
+    }
 }
 
 /// Which experiment a signal file asks for.
@@ -162,21 +180,31 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
         .ok_or_else(|| anyhow!("{name}: column {}", mode.column()))?;
 
     // The flags that do not apply to the rig chosen are refused first.
-    let rig = match args.modbus {
-        Some(addr) => {
+    let realtime = args
+        .modbus
+        .as_ref()
+        .map(|a| format!("the device at {a}"))
+        .or_else(|| {
+            args.realtime
+                .device
+                .as_ref()
+                .map(|p| format!("the device of {}", p.display()))
+        });
+    let rig = match realtime {
+        Some(place) => {
             refuse(
                 [
                     ("--rig", args.rig.rig.is_some()),
                     ("--seed", args.rig.seed.is_some()),
                     ("--noise-std", args.noise_std.is_some()),
                 ],
-                |flag| {
-                    format!(
-                        "{flag} applies to the virtual rig; with --modbus the rig is the device at {addr}"
-                    )
-                },
+                |flag| format!("{flag} applies to the virtual rig; the rig is {place}"),
             )?;
-            Rig::Modbus(addr)
+            match (&args.modbus, &args.realtime.device) {
+                (_, Some(path)) => Rig::Device(path.clone(), Box::new(DeviceProfile::read(path)?)),
+                (Some(addr), None) => Rig::Modbus(addr.clone()),
+                (None, None) => unreachable!("a real-time rig has --modbus or --device"),
+            }
         }
         None => {
             let rt = &args.realtime;
@@ -185,8 +213,11 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
                     ("--time-scale", rt.time_scale.is_some()),
                     ("--safe-v", rt.safe_v.is_some()),
                     ("--log", rt.log.is_some()),
+                    ("--max-faults", rt.max_faults.is_some()),
+                    ("--max-slips", rt.max_slips.is_some()),
+                    ("--dashboard", rt.dashboard.is_some()),
                 ],
-                |flag| format!("{flag} applies to a real-time run (--modbus)"),
+                |flag| format!("{flag} applies to a real-time run (--modbus or --device)"),
             )?;
             let mut rig = args.rig.config()?;
             rig.ts_s = signal.ts_s();
@@ -199,6 +230,12 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
     let full_scale_v = match &rig {
         Rig::Virtual(r) => r.actuator.full_scale_v,
         Rig::Modbus(_) => COMMAND_FULL_SCALE_V,
+        Rig::Device(path, profile) => {
+            if mode == Mode::OpenLoop {
+                check_device_range(x, signal.t_s(), path, profile, &name.to_string())?;
+            }
+            COMMAND_FULL_SCALE_V
+        }
     };
     if mode == Mode::OpenLoop
         && let Err(e) = check_commands(x, full_scale_v)
@@ -234,7 +271,10 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
         noise_std_lpm,
     } = match &rig {
         Rig::Virtual(rig) => run.on_virtual_rig(rig, seed)?,
-        Rig::Modbus(addr) => run.on_modbus(*addr)?,
+        Rig::Modbus(_) | Rig::Device(..) => {
+            let target = rig.target().unwrap_or(Target::Modbus(""));
+            run.on_device(target)?
+        }
     };
     let t = signal.t_s();
     match mode {
@@ -247,14 +287,14 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
         let doc = ExperimentJson {
             out: args.out.display().to_string(),
             experiment: mode.name(),
-            rig: if args.modbus.is_some() {
-                "modbus"
-            } else {
-                "virtual"
+            rig: match &rig {
+                Rig::Virtual(_) => "virtual",
+                Rig::Modbus(_) => "modbus",
+                Rig::Device(..) => "device",
             },
             samples: y.len(),
             ts_s,
-            seed: args.modbus.is_none().then_some(seed),
+            seed: matches!(rig, Rig::Virtual(_)).then_some(seed),
             noise_std_lpm,
             y_min_lpm: y_lo,
             y_max_lpm: y_hi,
@@ -284,6 +324,28 @@ struct ExperimentJson {
     noise_std_lpm: Option<f64>,
     y_min_lpm: f64,
     y_max_lpm: f64,
+}
+
+/// Fails on the first command of `v` outside the profile's `[min_v, max_v]`.
+fn check_device_range(
+    v: &[f64],
+    t: &[f64],
+    path: &Path,
+    profile: &DeviceProfile,
+    name: &str,
+) -> Result<()> {
+    let c = &profile.command;
+    match v.iter().position(|&x| !(x >= c.min_v && x <= c.max_v)) {
+        Some(k) => bail!(
+            "{name}: v = {} V at t = {} s (sample {k}) is outside the command range [{}, {}] V of {}",
+            v[k],
+            t[k],
+            c.min_v,
+            c.max_v,
+            path.display()
+        ),
+        None => Ok(()),
+    }
 }
 
 /// Fails, naming it, on the first of `flags` that was given.
@@ -340,39 +402,78 @@ impl Run<'_> {
         })
     }
 
-    /// In real time against the rig at `addr`.
-    fn on_modbus(&self, addr: SocketAddr) -> Result<Measured> {
+    /// In real time against the rig of `target`.
+    fn on_device(&self, target: Target<'_>) -> Result<Measured> {
         let (args, x) = (self.args, self.x);
         let rt = &args.realtime;
+        let strict = Limits {
+            max_faults: Some(0),
+            max_slips: Some(0),
+        };
+        let live = |what: &str, controller| LiveInfo {
+            title: format!("ehvs experiment: {what} {}", args.signal.display()),
+            controller,
+        };
+        let name = match target {
+            Target::Modbus(addr) => addr.to_owned(),
+            Target::Device(path) => path.display().to_string(),
+        };
+        let log_note = rt.log.as_ref().map_or_else(String::new, |p| {
+            format!(" (every cycle is in {})", p.display())
+        });
+        let not_written = |e: anyhow::Error| match e.downcast::<Status>() {
+            Ok(s) => Status {
+                code: s.code,
+                message: format!(
+                    "{}; {} not written{log_note}",
+                    s.message,
+                    args.out.display()
+                ),
+            }
+            .into(),
+            Err(e) => e,
+        };
+        let plan = |live| Plan {
+            target,
+            ts_s: self.ts_s,
+            flags: rt,
+            limits: strict,
+            live,
+        };
         let session = match self.mode {
-            Mode::OpenLoop => run_session(addr, self.ts_s, rt, &mut OpenLoop, x, |_| ())?,
+            Mode::OpenLoop => {
+                let info = live("open loop", serde_json::json!({"open_loop": true}));
+                run_session(plan(info), &mut OpenLoop, x, |_| serde_json::Value::Null)
+                    .map_err(not_written)?
+            }
             Mode::Compensated => {
                 let spec = ControllerSpec::feedforward(self.inverse);
                 let (mut c, _) = spec.build(self.ts_s, COMMAND_FULL_SCALE_V, min_max(x))?;
-                run_session(addr, self.ts_s, rt, &mut c, x, |_| ())?
+                let info = live(
+                    "compensated",
+                    serde_json::json!({"structure": "ff", "inverse": self.inverse}),
+                );
+                run_session(plan(info), &mut c, x, |_| serde_json::Value::Null)
+                    .map_err(not_written)?
             }
         };
         let (report, recorder) = (&session.loop_report, &session.tracking);
         let bad = report.io_error_cycles;
         if bad > 0 || report.stopped || recorder.len() != x.len() {
-            bail!(
-                "{addr}: the measurement is incomplete ({} of {} cycles run, {bad} faulted{}); {} not written{}",
-                report.cycles,
-                report.planned,
-                if report.stopped {
-                    ", stopped by signal"
-                } else {
-                    ""
-                },
-                args.out.display(),
-                rt.log.as_ref().map_or_else(String::new, |p| format!(
-                    " (every cycle is in {})",
-                    p.display()
-                ))
-            );
+            // Faults within a --max-faults above 0: no reading for them.
+            return Err(Status {
+                code: 3,
+                message: format!(
+                    "{name}: the measurement is incomplete ({} of {} cycles run, {bad} faulted); {} not written{log_note}",
+                    report.cycles,
+                    report.planned,
+                    args.out.display(),
+                ),
+            }
+            .into());
         }
         let place = format!(
-            "{addr} in real time ({} deadline misses, {} sample slips)",
+            "{name} in real time ({} deadline misses, {} sample slips)",
             report.deadline_misses, report.sample_slips
         );
         Ok(Measured {

@@ -6,6 +6,7 @@
 pub mod analyze;
 pub mod demo;
 pub mod design;
+pub mod device;
 pub mod experiment;
 pub mod hinf;
 pub mod identify;

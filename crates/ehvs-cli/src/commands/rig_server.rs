@@ -2,7 +2,19 @@
 //! hardware-in-the-loop runs (`ehvs run --modbus ADDR`). The register map is
 //! [`ehvs_runtime::register_map`] (valve command: holding register 0, i16
 //! counts over ±10 V; flow: input register 0, i16 counts over the sensor's
-//! ±40 L/min; status, 32-bit sample counter, device information).
+//! ±40 L/min; status, 32-bit sample counter, device information), or that
+//! of any device profile (`--profile device.toml`: its registers, types,
+//! word orders, tables, unit id and scaling; its link is not used, the
+//! server listens on `--listen`), so that `ehvs run --device` can be tried
+//! against it.
+//!
+//! Safety ([`ehvs_runtime::server`]): a command watchdog (`--watchdog-ms`,
+//! default ten rig steps, at least 100 ms; 0: off) applies the profile's
+//! safe command when no valid write came within that time; during a session
+//! only the connection that wrote first may write (others get exception 06);
+//! at most `--max-connections` connections, idle ones closed after 30 s, a
+//! begun frame after 500 ms. Every such event is one line on stderr
+//! (`rig-server: …`), and so is each connection opened or closed.
 //!
 //! The rig steps on its own clock every T_s / time-scale of wall time,
 //! starting at the first command write, until Ctrl-C or SIGTERM. It listens
@@ -16,11 +28,15 @@ use std::time::Duration;
 use anyhow::{Result, anyhow};
 use clap::Args;
 use ehvs::rig::VirtualRig;
+use ehvs_runtime::profile::DeviceProfile;
+use ehvs_runtime::register_map::native_profile;
 use ehvs_runtime::rig_model::check_servable;
-use ehvs_runtime::server::{DEFAULT_LISTEN, RigServer, ServerConfig};
+use ehvs_runtime::server::{
+    DEFAULT_LISTEN, DEFAULT_MAX_CONNECTIONS, RigServer, ServerConfig, Watchdog,
+};
 use ehvs_runtime::stop::{StopFlag, stop_on_signals};
 
-use crate::args::{RigArgs, address, positive};
+use crate::args::{RigArgs, address, at_least_one, positive};
 use crate::output::{Out, outln};
 
 /// Arguments of `ehvs rig-server`.
@@ -35,6 +51,15 @@ pub struct RigServerArgs {
     #[arg(long, value_name = "X", default_value_t = 1.0, allow_negative_numbers = true,
           value_parser = positive)]
     time_scale: f64,
+    /// Serve through this device profile's register map (device.toml) instead of ehvs's own.
+    #[arg(long, value_name = "FILE")]
+    profile: Option<std::path::PathBuf>,
+    /// Command watchdog: no valid command write for this long applies the safe command (0: off) [default: ten rig steps, at least 100 ms].
+    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64))]
+    watchdog_ms: Option<u64>,
+    /// Most connections open at once.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_CONNECTIONS, value_parser = at_least_one::<usize>)]
+    max_connections: usize,
 }
 
 /// Runs `ehvs rig-server` until Ctrl-C or SIGTERM.
@@ -49,13 +74,26 @@ pub fn run(args: &RigServerArgs, out: &mut Out) -> Result<()> {
     check_servable(&rig)?;
     let stop = StopFlag::new();
     stop_on_signals(stop.clone()).map_err(|e| anyhow!("signal handlers: {e}"))?;
-    let server = RigServer::start(
+    let profile = match &args.profile {
+        Some(path) => DeviceProfile::read(path)?,
+        None => native_profile(),
+    };
+    let watchdog = match args.watchdog_ms {
+        None => Watchdog::Auto,
+        Some(0) => Watchdog::Off,
+        Some(ms) => Watchdog::After(Duration::from_millis(ms)),
+    };
+    let server = RigServer::start_with_events(
         rig,
         &ServerConfig {
             listen,
             time_scale,
+            profile,
+            watchdog,
+            max_connections: args.max_connections,
             ..ServerConfig::default()
         },
+        |event| eprintln!("rig-server: {event}"),
     )?;
     let info = server.device_info();
     outln!(out, "ehvs rig-server: listening on {}", server.local_addr());
@@ -71,6 +109,17 @@ pub fn run(args: &RigServerArgs, out: &mut Out) -> Result<()> {
         info.flow_full_scale_lpm,
         info.command_full_scale_v
     );
+    outln!(
+        out,
+        "map: {}; watchdog {}; at most {} connections",
+        args.profile
+            .as_ref()
+            .map_or_else(|| "ehvs native".to_owned(), |p| p.display().to_string()),
+        server
+            .watchdog()
+            .map_or_else(|| "off".to_owned(), |d| format!("{} ms", d.as_millis())),
+        args.max_connections
+    );
     while !stop.is_requested() {
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -78,11 +127,19 @@ pub fn run(args: &RigServerArgs, out: &mut Out) -> Result<()> {
     let stats = server.shutdown();
     outln!(
         out,
-        "ehvs rig-server: stopped after {} steps ({} late), {} command writes, {} requests refused; rig clock {}",
+        "ehvs rig-server: stopped after {} steps ({} late), {} command writes, {} requests refused \
+         ({} writes from a second writer), {} watchdog trips, {} sessions, {} connections \
+         ({} refused, {} accept errors); rig clock {}",
         stats.ticks,
         stats.late_ticks,
         stats.writes,
         stats.rejected,
+        stats.refused_writes,
+        stats.watchdog_trips,
+        stats.sessions,
+        stats.connections,
+        stats.refused_connections,
+        stats.accept_errors,
         scheduling.map_or_else(|| "not started".to_owned(), |s| s.to_string())
     );
     Ok(())

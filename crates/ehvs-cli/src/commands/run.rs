@@ -1,23 +1,27 @@
 //! `ehvs run`: the controller in real time against a rig over Modbus TCP
-//! (the rig server of `ehvs rig-server`, or any device with its register
-//! map), one cycle per sample with absolute deadlines.
+//! or RTU, one cycle per sample with absolute deadlines: `--modbus
+//! HOST:PORT` for ehvs's own register map (the rig server of `ehvs
+//! rig-server`), `--device device.toml` for any device through its profile
+//! ([`ehvs_runtime::profile`]).
 //!
 //! Each cycle reads the flow, steps the controller (the same core code as
 //! `ehvs simulate`, built the same way: the inverse model and PID gains
 //! from their files, k_v from the inverse model over 40–60 % of the
 //! reference range) and writes the valve command. A failed, timed-out
-//! (timeout 0.4 of the wall period) or out-of-range read or write commands
-//! the safe value and flags the row; the link is reopened with backoff while
-//! the loop keeps its rate. Ctrl-C or SIGTERM ends the run after the current
-//! cycle; the safe command is written at every exit. The session is
-//! [`ehvs_runtime::session`]'s.
+//! (timeout: the profile's, at most 0.4 of the wall period) or
+//! out-of-range read or write commands the safe value and flags the row;
+//! the link is reopened with backoff while the loop keeps its rate. Ctrl-C
+//! or SIGTERM ends the run after the current cycle; the safe command is
+//! written at every exit, whatever happened to stdout. The session is
+//! [`ehvs_runtime::session`]'s; the exit statuses, limits, progress line
+//! and live view (`--dashboard`) are [`crate::realtime`]'s. `run` has no
+//! fault or slip limit unless given one.
 //!
-//! `--log` rows: `t,y_d,y,u_ff,u_fb,v,deadline_miss,io_error,safe`, one per
-//! cycle, written as the run goes ([`ehvs_runtime::log`]). At the end it
-//! prints the cycle start jitter (p50, p99, max), deadline misses, I/O
-//! errors, sample slips and the tracking metrics of `ehvs simulate`.
+//! `--log` rows: `t,y_d,y,u_ff,u_fb,v,v_confirmed,deadline_miss,io_error,safe,slip`,
+//! one per cycle, written as the run goes ([`ehvs_runtime::log`]). At the
+//! end it prints the cycle start jitter (p50, p99, max), deadline misses,
+//! I/O errors, sample slips and the tracking metrics of `ehvs simulate`.
 
-use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use anyhow::Result;
@@ -28,21 +32,26 @@ use ehvs::signal::min_max;
 use ehvs::sim::{ControllerSpec, Metrics, MetricsConfig, Scenario, Series, sample_reference};
 use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
 use ehvs_runtime::session::SessionReport;
+use ehvs_runtime::stop::StopCause;
 
 use crate::args::{
-    IntegratorArg, RealtimeArgs, ReferenceArgs, address, reference_error, structure,
+    IntegratorArg, RealtimeArgs, ReferenceArgs, host_port, reference_error, structure,
 };
 use crate::output::{Out, outln};
-use crate::realtime::run_session;
+use crate::realtime::{Limits, LiveInfo, Plan, Target, run_session};
 use crate::view::metrics::print_metrics;
 
 /// Arguments of `ehvs run`.
 #[derive(Debug, Args)]
-#[command(mut_arg("ts", |a| a.help("Sample time, s [default: 0.1]")))]
+#[command(
+    mut_arg("ts", |a| a.help("Sample time, s [default: 0.1]")),
+    mut_arg("max_faults", |a| a.help("Stop (exit status 3) once more than N cycles faulted [default: no limit]")),
+    mut_arg("max_slips", |a| a.help("Stop (exit status 3) once more than N sample slips were seen [default: no limit]")),
+)]
 pub struct RunArgs {
-    /// Modbus TCP address of the rig, IP:PORT (e.g. 127.0.0.1:5020).
-    #[arg(long, value_name = "ADDR", value_parser = address)]
-    modbus: SocketAddr,
+    /// Modbus TCP address of a rig with ehvs's register map, HOST:PORT (e.g. 127.0.0.1:5020).
+    #[arg(long, value_name = "ADDR", value_parser = host_port, required_unless_present = "device")]
+    modbus: Option<String>,
     /// Inverse model (inverse.toml).
     #[arg(long, value_name = "FILE")]
     inverse: PathBuf,
@@ -91,18 +100,41 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
         kv_v_per_lpm: None,
     };
     let (mut controller, _kv) = spec.build(ts, COMMAND_FULL_SCALE_V, min_max(&y_d))?;
-    run_session(
-        args.modbus,
-        ts,
-        &args.realtime,
-        &mut controller,
-        &y_d,
-        |report| print_summary(out, report),
-    )?;
+    let target = match (&args.modbus, &args.realtime.device) {
+        (_, Some(path)) => Target::Device(path),
+        (Some(addr), None) => Target::Modbus(addr),
+        (None, None) => anyhow::bail!("give the rig: --modbus ADDR or --device FILE"),
+    };
+    let live = LiveInfo {
+        title: format!("ehvs run: {} controller", args.structure),
+        controller: serde_json::json!({
+            "structure": args.structure,
+            "integrator": format!("{:?}", args.integrator),
+            "pid": spec.gains,
+            "pid_file": args.pid.display().to_string(),
+            "inverse": spec.inverse,
+            "inverse_file": args.inverse.display().to_string(),
+        }),
+    };
+    let limits = Limits {
+        max_faults: None,
+        max_slips: None,
+    };
+    let plan = Plan {
+        target,
+        ts_s: ts,
+        flags: &args.realtime,
+        limits,
+        live,
+    };
+    run_session(plan, &mut controller, &y_d, |report| {
+        print_summary(out, report)
+    })?;
     Ok(())
 }
 
-fn print_summary(out: &mut Out, r: &SessionReport) {
+/// Prints the summary; the tracking metrics for the live view.
+fn print_summary(out: &mut Out, r: &SessionReport) -> serde_json::Value {
     let (report, config, recorder) = (&r.loop_report, &r.config, &r.tracking);
     let us = |s: f64| s * 1e6;
     outln!(
@@ -113,10 +145,11 @@ fn print_summary(out: &mut Out, r: &SessionReport) {
         report.period_s * 1e3,
         config.ts_s,
         config.time_scale,
-        if report.stopped {
-            ", stopped by signal"
-        } else {
-            ""
+        match r.stop {
+            Some(StopCause::Interrupt) => ", stopped by SIGINT",
+            Some(StopCause::Terminate) => ", stopped by SIGTERM",
+            Some(StopCause::Requested) => ", stopped at the fault or slip limit",
+            None => "",
         }
     );
     let q = report.start_error_s;
@@ -175,7 +208,11 @@ fn print_summary(out: &mut Out, r: &SessionReport) {
                 recorder.len()
             );
             print_metrics(out, &m);
+            serde_json::to_value(m).unwrap_or(serde_json::Value::Null)
         }
-        Err(e) => outln!(out, "metrics: none ({e})"),
+        Err(e) => {
+            outln!(out, "metrics: none ({e})");
+            serde_json::json!({ "none": e.to_string() })
+        }
     }
 }

@@ -56,20 +56,38 @@ pub fn success_stdout(out: &Output) -> String {
 pub struct Server {
     pub child: Child,
     pub addr: SocketAddr,
+    /// Its stderr so far (one line per server event).
+    pub events: std::sync::Arc<std::sync::Mutex<String>>,
 }
 
 impl Server {
     /// `ehvs rig-server --listen LISTEN --time-scale SCALE --seed SEED`;
     /// waits for its first line and takes the bound address from it.
     pub fn start(listen: &str, time_scale: f64, seed: u64) -> Self {
+        Self::start_with(listen, time_scale, seed, &[])
+    }
+
+    /// As [`start`](Self::start), with more flags (`--profile`, …).
+    pub fn start_with(listen: &str, time_scale: f64, seed: u64, extra: &[&str]) -> Self {
         let mut child = ehvs()
             .args(["rig-server", "--listen", listen])
             .args(["--time-scale", &time_scale.to_string()])
             .args(["--seed", &seed.to_string()])
+            .args(extra)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("spawn rig-server");
+        let events = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+        let sink = std::sync::Arc::clone(&events);
+        let mut err = BufReader::new(child.stderr.take().unwrap());
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            while err.read_line(&mut line).is_ok_and(|n| n > 0) {
+                sink.lock().unwrap().push_str(&line);
+                line.clear();
+            }
+        });
         let mut line = String::new();
         let mut reader = BufReader::new(child.stdout.take().unwrap());
         reader.read_line(&mut line).expect("rig-server output");
@@ -84,7 +102,28 @@ impl Server {
             })
             .parse()
             .unwrap();
-        Self { child, addr }
+        Self {
+            child,
+            addr,
+            events,
+        }
+    }
+
+    /// Its stderr so far.
+    pub fn events(&self) -> String {
+        self.events.lock().unwrap().clone()
+    }
+
+    /// Waits until its stderr contains `needle`, at most `limit`.
+    pub fn wait_event(&self, needle: &str, limit: Duration) -> bool {
+        let t0 = Instant::now();
+        while t0.elapsed() < limit {
+            if self.events().contains(needle) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        false
     }
 
     /// Kills the process (SIGKILL: no goodbye) and waits for it.
@@ -137,6 +176,41 @@ pub fn controller_files(dir: &Path) -> (PathBuf, PathBuf) {
     ehvs::data::inverse_file::write_inverse_file(&inv, &ehvs::rig::default_inverse(), &[]).unwrap();
     ehvs::data::pid_file::write_pid_file(&pid, &ehvs::core::pid::PidGains::PAPER, &[]).unwrap();
     (inv, pid)
+}
+
+/// `ehvs run --device PROFILE --inverse INV --pid PID`.
+pub fn ehvs_run_device(profile: &Path, inv: &Path, pid: &Path) -> Command {
+    let mut c = ehvs();
+    c.args(["run", "--device"])
+        .arg(profile)
+        .arg("--inverse")
+        .arg(inv)
+        .arg("--pid")
+        .arg(pid);
+    c
+}
+
+/// The shipped native profile with its address set to `addr` and `edits`
+/// applied (each `(from, to)` replaced once), written to `path`.
+pub fn native_profile_at(path: &Path, addr: SocketAddr, edits: &[(&str, &str)]) {
+    let mut text = ehvs_runtime::register_map::NATIVE_PROFILE_TOML.replace(
+        "address = \"127.0.0.1:5020\"",
+        &format!("address = \"{addr}\""),
+    );
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// Sends `signal` (`-INT`, `-TERM`, `-STOP`, `-CONT`, `-KILL`) to `pid`.
+pub fn signal(pid: u32, signal: &str) {
+    let ok = Command::new("kill")
+        .args([signal, &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success(), "kill {signal} {pid}");
 }
 
 /// One row of the run log.
