@@ -8,7 +8,6 @@
 
 #![allow(clippy::float_cmp)] // the log and the events carry the same f64 text
 
-#[allow(dead_code)]
 #[path = "../../ehvs-live/tests/support/mod.rs"]
 mod live_support;
 mod runtime_support;
