@@ -309,7 +309,7 @@ pub struct RealtimeArgs {
     /// Rig seconds per wall second; must match the rig server's [default: 1].
     #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = positive)]
     pub time_scale: Option<f64>,
-    /// Valve command on a fault and at exit, V [default: 0].
+    /// Valve command on a fault and at exit, V [default: the profile's safe_v; 0 with --modbus].
     #[arg(long, value_name = "V", allow_negative_numbers = true, value_parser = command_v)]
     pub safe_v: Option<f64>,
     /// Write one CSV row per cycle to this file, as the run goes.

@@ -48,7 +48,7 @@ use crate::realtime::{Limits, LiveInfo, Plan, Target, run_session};
 #[derive(Debug, Args)]
 #[command(
     mut_arg("time_scale", |a| a.help("With --modbus: rig seconds per wall second; must match the rig server's [default: 1]")),
-    mut_arg("safe_v", |a| a.help("With --modbus: valve command on a fault and at exit, V [default: 0]")),
+    mut_arg("safe_v", |a| a.help("With --modbus: valve command on a fault and at exit, V [default: the profile's safe_v; 0 with --modbus]")),
     mut_arg("log", |a| a.help("With --modbus: one CSV row per cycle (as `ehvs run --log`)")),
     mut_arg("max_faults", |a| a.help("With --modbus: stop (exit status 3) once more than N cycles faulted [default: 0]")),
     mut_arg("max_slips", |a| a.help("With --modbus: stop (exit status 3) once more than N sample slips were seen [default: 0]")),

@@ -47,6 +47,9 @@ use crate::view::metrics::print_metrics;
     mut_arg("ts", |a| a.help("Sample time, s [default: 0.1]")),
     mut_arg("max_faults", |a| a.help("Stop (exit status 3) once more than N cycles faulted [default: no limit]")),
     mut_arg("max_slips", |a| a.help("Stop (exit status 3) once more than N sample slips were seen [default: no limit]")),
+    after_help = "Exit status: 0 completed; 130 / 143 stopped by SIGINT / SIGTERM after the safe command; \
+                  2 bad input, an unreachable device, a timing mismatch or a safe command not written at exit; \
+                  3 over --max-faults / --max-slips.",
 )]
 pub struct RunArgs {
     /// Modbus TCP address of a rig with ehvs's register map, HOST:PORT (e.g. 127.0.0.1:5020).
