@@ -112,16 +112,6 @@ enum Rig {
     Device(PathBuf, Box<DeviceProfile>),
 }
 
-impl Rig {
-    fn target(&self) -> Option<Target<'_>> {
-        match self {
-            Self::Virtual(_) => None,
-            Self::Modbus(addr) => Some(Target::Modbus(addr)),
-            Self::Device(path, _) => Some(Target::Device(path)),
-        }
-    }
-}
-
 /// Which experiment a signal file asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Mode {
@@ -271,10 +261,8 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
         noise_std_lpm,
     } = match &rig {
         Rig::Virtual(rig) => run.on_virtual_rig(rig, seed)?,
-        Rig::Modbus(_) | Rig::Device(..) => {
-            let target = rig.target().unwrap_or(Target::Modbus(""));
-            run.on_device(target)?
-        }
+        Rig::Modbus(addr) => run.on_device(Target::Modbus(addr))?,
+        Rig::Device(path, _) => run.on_device(Target::Device(path))?,
     };
     let t = signal.t_s();
     match mode {
