@@ -6,7 +6,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`control_loop`] | the fixed-rate loop (absolute deadlines, faults, safe command, stop) |
-//! | [`session`] | a real-time run over Modbus TCP: connect, device check, signals, log, loop, report |
+//! | [`session`] | a real-time run over Modbus TCP or RTU through any profile: connect, timing check, signals (and their cause), log, loop, report |
 //! | [`io`] | the transport trait between the loop and a rig, typed errors |
 //! | [`modbus_client`] | Modbus TCP / RTU backend for any device profile (TCP_NODELAY, per-call timeout, echo check, reconnect) |
 //! | [`profile`] | device profiles (`device.toml`): registers, types, scaling, safety |
