@@ -5,17 +5,24 @@
 //! [plant]
 //! num = [21.620760, 14.488049]          # highest power of s first
 //! den = [1.0, 22.163734, 13.738445]
+//! delay_s = 0.0                         # optional input delay, s (default 0)
 //!
 //! [[candidates]]                        # optional, any number
 //! num = [21.5, 14.4]
 //! den = [1.0, 22.0, 13.7]
+//! delay_s = 0.0                         # optional, as above
 //! objective = 3.25                      # the fit's eq. (12) value
 //! ```
 //!
+//! The model is P(s)·e^{−s·delay_s}: any proper num/den and a pure input
+//! delay. Files without `delay_s` (all files before it existed) read as
+//! delay 0, and a zero delay is not written, so such files round-trip
+//! unchanged.
+//!
 //! Rules: unknown keys are rejected; every coefficient is a finite number;
 //! `den` is non-empty, its first (leading) coefficient is nonzero and
-//! `deg num <= deg den` (proper); `num` is non-empty; `objective` is finite
-//! and `>= 0`. Every problem is one [`ArtefactError`] line naming the file,
+//! `deg num <= deg den` (proper); `num` is non-empty; `delay_s` is finite
+//! and `>= 0`; `objective` is finite and `>= 0`. Every problem is one [`ArtefactError`] line naming the file,
 //! the line, the field and what is wrong, e.g.
 //!
 //! ```text
@@ -41,6 +48,8 @@ use super::toml::{Artefact, parse_error};
 pub struct PlantFile {
     /// The nominal plant `P(s)` (continuous time).
     pub plant: Tf,
+    /// The nominal plant's input delay, s (`>= 0`; 0 when the file has none).
+    pub delay_s: f64,
     /// The candidate models and their fit objectives, in file order.
     pub candidates: Vec<PlantCandidate>,
 }
@@ -50,16 +59,19 @@ pub struct PlantFile {
 pub struct PlantCandidate {
     /// The model (continuous time).
     pub plant: Tf,
+    /// Its input delay, s (`>= 0`; 0 when the file has none).
+    pub delay_s: f64,
     /// Its fit objective (eq. 12), `>= 0`.
     pub objective: f64,
 }
 
 impl PlantFile {
-    /// A file holding only the nominal plant.
+    /// A file holding only the nominal plant, without delay.
     #[must_use]
     pub fn new(plant: Tf) -> Self {
         Self {
             plant,
+            delay_s: 0.0,
             candidates: Vec::new(),
         }
     }
@@ -78,6 +90,8 @@ struct RawFile {
 struct RawTf {
     num: Spanned<Vec<f64>>,
     den: Spanned<Vec<f64>>,
+    #[serde(default)]
+    delay_s: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -85,6 +99,8 @@ struct RawTf {
 struct RawCandidate {
     num: Spanned<Vec<f64>>,
     den: Spanned<Vec<f64>>,
+    #[serde(default)]
+    delay_s: Option<Spanned<f64>>,
     objective: Spanned<f64>,
 }
 
@@ -99,12 +115,22 @@ struct OutFile<'a> {
 struct OutTf<'a> {
     num: &'a [f64],
     den: &'a [f64],
+    #[serde(skip_serializing_if = "is_zero")]
+    delay_s: f64,
+}
+
+/// A zero delay is not written (old files round-trip unchanged).
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Serialize)]
 struct OutCandidate<'a> {
     num: &'a [f64],
     den: &'a [f64],
+    #[serde(skip_serializing_if = "is_zero")]
+    delay_s: f64,
     objective: f64,
 }
 
@@ -115,10 +141,12 @@ impl Artefact for PlantFile {
     fn parse(file: &str, text: &str) -> Result<Self, ArtefactError> {
         let raw: RawFile = toml::from_str(text).map_err(|e| parse_error(file, text, &e))?;
         let plant = to_tf(file, text, "plant", &raw.plant.num, &raw.plant.den)?;
+        let delay_s = to_delay(file, text, "plant", raw.plant.delay_s.as_ref())?;
         let mut candidates = Vec::with_capacity(raw.candidates.len());
         for (i, c) in raw.candidates.iter().enumerate() {
             let name = format!("candidates[{i}]");
             let plant = to_tf(file, text, &name, &c.num, &c.den)?;
+            let delay_s = to_delay(file, text, &name, c.delay_s.as_ref())?;
             let objective = *c.objective.get_ref();
             if !(objective.is_finite() && objective >= 0.0) {
                 return Err(ArtefactError::invalid(
@@ -129,9 +157,17 @@ impl Artefact for PlantFile {
                     format!("{objective} must be finite and >= 0"),
                 ));
             }
-            candidates.push(PlantCandidate { plant, objective });
+            candidates.push(PlantCandidate {
+                plant,
+                delay_s,
+                objective,
+            });
         }
-        Ok(PlantFile { plant, candidates })
+        Ok(PlantFile {
+            plant,
+            delay_s,
+            candidates,
+        })
     }
 
     fn check_writable(&self, file: &str) -> Result<(), ArtefactError> {
@@ -146,9 +182,22 @@ impl Artefact for PlantFile {
                 Ok(())
             }
         };
+        let delay = |name: String, d: f64| {
+            if d.is_finite() && d >= 0.0 {
+                Ok(())
+            } else {
+                Err(ArtefactError::unwritable(
+                    file,
+                    name,
+                    "delay_s must be finite and >= 0",
+                ))
+            }
+        };
         continuous("plant".to_owned(), &self.plant)?;
+        delay("plant.delay_s".to_owned(), self.delay_s)?;
         for (i, c) in self.candidates.iter().enumerate() {
             continuous(format!("candidates[{i}]"), &c.plant)?;
+            delay(format!("candidates[{i}].delay_s"), c.delay_s)?;
             if !(c.objective.is_finite() && c.objective >= 0.0) {
                 return Err(ArtefactError::unwritable(
                     file,
@@ -165,6 +214,7 @@ impl Artefact for PlantFile {
             plant: OutTf {
                 num: self.plant.num().coeffs(),
                 den: self.plant.den().coeffs(),
+                delay_s: self.delay_s,
             },
             candidates: self
                 .candidates
@@ -172,6 +222,7 @@ impl Artefact for PlantFile {
                 .map(|c| OutCandidate {
                     num: c.plant.num().coeffs(),
                     den: c.plant.den().coeffs(),
+                    delay_s: c.delay_s,
                     objective: c.objective,
                 })
                 .collect(),
@@ -204,6 +255,31 @@ pub fn read_plant_file(path: &Path) -> Result<PlantFile, ArtefactError> {
 /// ```
 pub fn parse_plant_file(file: &str, text: &str) -> Result<PlantFile, ArtefactError> {
     PlantFile::parse(file, text)
+}
+
+/// The optional `delay_s` of table `table`: 0 when absent, else finite
+/// and `>= 0`.
+fn to_delay(
+    file: &str,
+    text: &str,
+    table: &str,
+    delay: Option<&Spanned<f64>>,
+) -> Result<f64, ArtefactError> {
+    let Some(d) = delay else {
+        return Ok(0.0);
+    };
+    let x = *d.get_ref();
+    if x.is_finite() && x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(ArtefactError::invalid(
+            file,
+            text,
+            Some(d.span().start),
+            format!("{table}.delay_s"),
+            format!("{x} must be finite and >= 0 (seconds of input delay)"),
+        ))
+    }
 }
 
 /// Validates `num`/`den` and builds the transfer function.
@@ -300,11 +376,38 @@ mod tests {
             PlantFile::new(Tf::new([21.620760, 14.488049], [1.0, 22.163734, 13.738445]).unwrap());
         f.candidates.push(PlantCandidate {
             plant: Tf::new([1.0 / 3.0], [1.0, 0.1, 1e-7]).unwrap(),
+            delay_s: 0.0,
             objective: 2.5e-3,
         });
         let text = encode_plant_file(&f).unwrap();
         assert_eq!(parse_plant_file("x", &text).unwrap(), f);
         assert!(text.contains("[[candidates]]"));
+        // No delay, no key: files from before `delay_s` round-trip unchanged.
+        assert!(!text.contains("delay_s"), "{text}");
+        f.delay_s = 0.03;
+        f.candidates[0].delay_s = 0.002;
+        let text = encode_plant_file(&f).unwrap();
+        assert_eq!(parse_plant_file("x", &text).unwrap(), f);
+        assert_eq!(text.matches("delay_s").count(), 2, "{text}");
+    }
+
+    #[test]
+    fn reads_delays_and_rejects_bad_ones() {
+        let f = parse_plant_file("p", &format!("{PAPER}delay_s = 0.05\n")).unwrap();
+        assert!((f.delay_s - 0.05).abs() < 1e-15);
+        assert!((parse_plant_file("p", PAPER).unwrap().delay_s).abs() < f64::MIN_POSITIVE);
+        for (bad, line) in [("-0.1", 4), ("nan", 4), ("inf", 4)] {
+            let e = parse_plant_file("p.toml", &format!("{PAPER}delay_s = {bad}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(&format!("p.toml:{line}: plant.delay_s: ")),
+                "{e}"
+            );
+        }
+        let mut f = parse_plant_file("p", PAPER).unwrap();
+        f.delay_s = -1.0;
+        assert!(encode_plant_file(&f).is_err());
     }
 
     #[test]

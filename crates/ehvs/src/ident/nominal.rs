@@ -175,11 +175,13 @@ impl PlantIdentification {
     pub fn plant_file(&self) -> PlantFile {
         PlantFile {
             plant: self.nominal().plant.clone(),
+            delay_s: 0.0,
             candidates: self
                 .candidates
                 .iter()
                 .map(|c| PlantCandidate {
                     plant: c.plant.clone(),
+                    delay_s: 0.0,
                     objective: c.objective,
                 })
                 .collect(),
