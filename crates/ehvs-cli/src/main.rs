@@ -15,7 +15,7 @@ mod realtime;
 mod view;
 
 use commands::{
-    analyze, demo, design, experiment, hinf, identify, rig_server, run, signal, simulate,
+    analyze, demo, design, experiment, hinf, identify, rig_server, run, signal, simulate, validate,
 };
 
 /// Precise flow control of electro-hydraulic valve systems.
@@ -45,6 +45,8 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// Identify the inverse hysteresis model (eq. 6) or the linear dynamics (eq. 12).
     Identify(identify::IdentifyArgs),
+    /// Validate identified models on records: NRMSE fit and residual tests (dynamics), eq. (6) error (hysteresis).
+    Validate(validate::ValidateArgs),
     /// Section 4: cutoff from the compensation-error spectrum, robust PID under H-infinity constraints.
     Design(design::DesignArgs),
     /// Norms, poles, margins and the sampled-data check of given PID gains (e.g. the paper's).
@@ -67,6 +69,7 @@ fn main() -> ExitCode {
         Command::Signal(args) => signal::run(args, o),
         Command::Experiment(args) => experiment::run(args, o),
         Command::Identify(args) => identify::run(args, o),
+        Command::Validate(args) => validate::run(args, o),
         Command::Design(args) => design::run(args, o),
         Command::Analyze(args) => analyze::run(args, o),
     };

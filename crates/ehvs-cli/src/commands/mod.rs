@@ -13,3 +13,4 @@ pub mod rig_server;
 pub mod run;
 pub mod signal;
 pub mod simulate;
+pub mod validate;
