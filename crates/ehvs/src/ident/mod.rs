@@ -5,6 +5,9 @@
 //! | inverse hysteresis model Φ̂⁻¹ from a triangle experiment | eq. (6), Figures 3–5 | [`hysteresis`]: [`HysteresisFit`] |
 //! | linear model P(s) of the compensated valve from a PRBS run | eqs. (11)–(12), Figures 7, 9 | [`dynamics`]: [`DynamicsFit`] |
 //! | nominal model out of several PRBS runs | Figure 8, eq. (13) | [`nominal`]: [`select_nominal`], [`identify_plant`] |
+//! | any structure (poles, zeros, delay), one record or jointly | — | [`structure_fit`]: [`StructureFit`] |
+//! | structure by cross-validation across records | — | [`model_structure`]: [`model_structure::cross_validate`] |
+//! | validation on held-out records | Figure 10 | [`validate`] |
 //!
 //! Every fit is a plan (options, checked by `with_*` setters) that is then
 //! run on data: its model options, and how the optimiser searches as one
@@ -23,6 +26,7 @@ pub mod dynamics;
 pub mod hysteresis;
 pub mod model_structure;
 pub mod nominal;
+pub mod structure_fit;
 pub mod validate;
 
 pub use dynamics::{DynamicsFit, DynamicsFitResult, InitialState};
@@ -32,6 +36,7 @@ pub use nominal::{
     DynamicsRecord, NominalRule, NominalSelection, PlantIdentification, identify_plant,
     select_nominal,
 };
+pub use structure_fit::{StructureFit, StructureFitResult};
 
 /// The seed of run `i` of a fit: [`ehvs_optim::run_seed`], used by every fit
 /// that runs several independent swarms ([`ehvs_optim::Plan`]).
