@@ -380,3 +380,166 @@ fn bad_files_fail_with_one_line() {
     assert!(err.contains("r is constant (4.8)"), "{err}");
     assert!(!plant.exists() && !inv.exists());
 }
+
+/// A record of 40/((s + 1)(s² + 4s + 40)) with 3 samples (0.3 s) of input
+/// delay under the paper's PRBS (register seed `seed`), simulated by RK4 on
+/// the state equations (100 steps per sample, input held), plus noise of
+/// σ = 0.05 L/min (sum of 12 xorshift uniforms).
+fn write_third_order(file: &Path, seed: u32) {
+    let p = Prbs::section3_identification().with_seed(seed).unwrap();
+    let r = p.samples();
+    let den = [1.0, 5.0, 44.0, 40.0];
+    let f = |x: [f64; 3], u: f64| {
+        [
+            -den[1] * x[0] - den[2] * x[1] - den[3] * x[2] + u,
+            x[0],
+            x[1],
+        ]
+    };
+    let h = 0.1 / 100.0;
+    let mut x = [0.0f64; 3];
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64 ^ u64::from(seed);
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut y = Vec::with_capacity(r.len());
+    for k in 0..r.len() {
+        let noise: f64 = (0..12).map(|_| uniform()).sum::<f64>() - 6.0;
+        y.push(40.0 * x[2] + 0.05 * noise);
+        let u = if k >= 3 { r[k - 3] } else { 0.0 };
+        for _ in 0..100 {
+            let add = |a: [f64; 3], b: [f64; 3], s: f64| {
+                [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]]
+            };
+            let k1 = f(x, u);
+            let k2 = f(add(x, k1, h / 2.0), u);
+            let k3 = f(add(x, k2, h / 2.0), u);
+            let k4 = f(add(x, k3, h), u);
+            for i in 0..3 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+    }
+    write_csv(file, &[("t", &p.times_s()), ("r", &r), ("y", &y)]).unwrap();
+}
+
+#[test]
+fn identify_dynamics_order_auto_finds_third_order_with_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let files: Vec<PathBuf> = [3, 11, 23]
+        .iter()
+        .map(|&seed| {
+            let f = path(dir.path(), &format!("prbs{seed}.csv"));
+            write_third_order(&f, seed);
+            f
+        })
+        .collect();
+    let plant = path(dir.path(), "plant.toml");
+    let mut args = vec!["identify", "dynamics", "--out", s(&plant), "--data"];
+    args.extend(files.iter().map(|f| s(f)));
+    args.extend([
+        "--order",
+        "auto",
+        "--max-poles",
+        "3",
+        "--max-delay-samples",
+        "4",
+        "--runs",
+        "1",
+        "--json",
+    ]);
+    let out = ehvs(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The known structure: 3 poles, no zero, 3 samples of delay.
+    assert_eq!(j["structure"]["poles"], 3, "{j}");
+    assert_eq!(j["structure"]["zeros"], 0, "{j}");
+    assert_eq!(j["structure"]["delay_samples"], 3, "{j}");
+    assert_eq!(j["selection"].as_array().unwrap().len(), 6 * 5);
+    let f = read_plant_file(&plant).unwrap();
+    assert!((f.delay_s - 0.3).abs() < 1e-12, "{}", f.delay_s);
+    assert_eq!(f.plant.den().coeffs().len(), 4);
+    assert_eq!(f.candidates.len(), 3);
+
+    // A fixed structure fitted jointly, validated on a record it was fitted
+    // to and on one it was not.
+    let joint = path(dir.path(), "joint.toml");
+    let out = ehvs(&[
+        "identify",
+        "dynamics",
+        "--out",
+        s(&joint),
+        "--data",
+        s(&files[0]),
+        s(&files[1]),
+        "--poles",
+        "3",
+        "--zeros",
+        "0",
+        "--delay-samples",
+        "3",
+        "--joint",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        j["nominal_index"].is_null() && j["joint"].is_object(),
+        "{j}"
+    );
+    let den = read_plant_file(&joint)
+        .unwrap()
+        .plant
+        .den()
+        .coeffs()
+        .to_vec();
+    for (got, want) in den.iter().zip([1.0, 5.0, 44.0, 40.0]) {
+        assert!((got - want).abs() < 0.05 * want, "{den:?}");
+    }
+    let out = ehvs(&[
+        "validate",
+        "dynamics",
+        "--plant",
+        s(&joint),
+        "--data",
+        s(&files[2]),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Noise-limited: mean |e| of the σ = 0.05 noise alone is 0.040 L/min.
+    let rec = &v["records"][0];
+    assert!(rec["mean_abs_err"].as_f64().unwrap() < 0.045, "{v}");
+    assert!(rec["fit_percent"].as_f64().unwrap() > 94.0, "{v}");
+
+    // Cross-validation needs two records.
+    let err = one_line_error(&ehvs(&[
+        "identify",
+        "dynamics",
+        "--out",
+        s(&joint),
+        "--data",
+        s(&files[0]),
+        "--order",
+        "auto",
+    ]));
+    assert!(
+        err.contains("--order auto") && err.contains("2 or more"),
+        "{err}"
+    );
+}
