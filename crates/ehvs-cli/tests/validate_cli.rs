@@ -99,8 +99,8 @@ fn dynamics_metrics_match_a_hand_computed_case() {
         let got = rec[key].as_f64().unwrap();
         assert!((got - want).abs() < 1e-10, "{key}: {got} vs {want}");
     };
-    close("fit_percent", 85.069_589_085_931_193);
-    close("vaf_percent", 97.774_222_977_087_245);
+    close("fit_percent", 85.069_589_085_931_19);
+    close("vaf_percent", 97.774_222_977_087_24);
     close("max_abs_err", 0.0625);
     assert_eq!(rec["residual_autocorr_outside"], 2);
     assert_eq!(rec["cross_corr_outside"], 0);

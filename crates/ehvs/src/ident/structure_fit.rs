@@ -378,6 +378,8 @@ impl Problem for Profile<'_> {
 /// most 4) by iteratively reweighted least squares (weights 1/max(|e|, δ),
 /// δ = 10⁻¹² of the mean |y|), at most `max_iter` reweightings; the best
 /// iterate and its cost. `None` if the columns are not finite or all zero.
+// The small dense solves index as the formulas do.
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn lad(phi: &[Vec<f64>], y: &[f64], max_iter: usize) -> Option<(Vec<f64>, f64)> {
     let p = phi.len();
     let scale: Vec<f64> = phi
@@ -443,6 +445,7 @@ pub(crate) fn lad(phi: &[Vec<f64>], y: &[f64], max_iter: usize) -> Option<(Vec<f
 
 /// Solves the p × p system in `a` (augmented column 4) by Gaussian
 /// elimination with partial pivoting; `None` if (numerically) singular.
+#[allow(clippy::needless_range_loop)]
 fn gauss(a: &mut [[f64; 5]; 4], p: usize) -> Option<Vec<f64>> {
     let diag_max = (0..p).map(|i| a[i][i].abs()).fold(0.0f64, f64::max);
     if diag_max <= 0.0 {
