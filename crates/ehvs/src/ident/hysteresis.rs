@@ -107,6 +107,7 @@ use ehvs_optim::{
 pub use super::run_seed;
 use crate::signal::min_max;
 
+use super::compress::{CompressOptions, CompressedRecord, compress, trend};
 use super::{IdentError, check_at_least_one, check_signal};
 
 /// Number of search coordinates θ (12 paper parameters less the scale).
@@ -177,6 +178,7 @@ pub struct HysteresisFit {
     paper_seed: bool,
     seeds: Vec<InversePiParams>,
     search: Plan<CntPso>,
+    compression: Option<CompressOptions>,
 }
 
 impl Default for HysteresisFit {
@@ -203,6 +205,7 @@ impl HysteresisFit {
             paper_seed: true,
             seeds: Vec::new(),
             search: Self::default_search(),
+            compression: None,
         }
     }
 
@@ -407,6 +410,20 @@ impl HysteresisFit {
         Ok(self)
     }
 
+    /// Fits the compressed record ([`compress`](super::compress::compress)
+    /// with `options`) instead of every sample: the search's cost is set by
+    /// the record's extrema and flow range, not its sampling rate. `None`
+    /// (default) fits every sample. With a deadband δ > 0 the search
+    /// minimises the objective of the trend ŷ (the compress module docs say
+    /// what is exact and what approximated); the result reports L on the
+    /// full record and, then, L on the full trend
+    /// ([`HysteresisFitResult::trend_objective`]).
+    #[must_use]
+    pub fn with_compression(mut self, options: Option<CompressOptions>) -> Self {
+        self.compression = options;
+        self
+    }
+
     /// Sets parallel (default) or sequential evaluation; the result is the
     /// same bit for bit.
     #[must_use]
@@ -477,8 +494,19 @@ impl HysteresisFit {
         observer: &mut dyn Observer,
     ) -> Result<HysteresisFitResult, IdentError> {
         let start = Instant::now();
-        let problem = self.problem(v_v, y_lpm)?;
-        let mut seeds = vec![problem.space.initial_guess(v_v, y_lpm)];
+        let compressed = match &self.compression {
+            Some(o) => {
+                check_signal("y", y_lpm, Self::MIN_SAMPLES)?;
+                Some(compress(v_v, y_lpm, o)?)
+            }
+            None => None,
+        };
+        let (fit_v, fit_y) = compressed
+            .as_ref()
+            .map_or((v_v, y_lpm), |c| (c.v_v(), c.y_lpm()));
+        let mut problem = self.problem(fit_v, fit_y)?;
+        problem.compressed = compressed.as_ref();
+        let mut seeds = vec![problem.space.initial_guess(fit_v, fit_y)];
         if self.paper_seed {
             let paper = rescale(&InversePiParams::paper(), self.c_v, self.c_y);
             if let Some(theta) = problem.space.project(&paper) {
@@ -519,9 +547,18 @@ impl HysteresisFit {
         let stats = model.eval_series(y_lpm, &mut model_v)?;
         let objective = model.sum_abs_error(y_lpm, v_v)?;
         let samples = y_lpm.len() as f64;
+        let trend_objective = match &compressed {
+            Some(c) if c.options().deadband_lpm() > 0.0 => {
+                Some(model.sum_abs_error(&trend(y_lpm, c.options().deadband_lpm()), v_v)?)
+            }
+            Some(_) => Some(objective),
+            None => None,
+        };
         Ok(HysteresisFitResult {
             params,
             objective,
+            trend_objective,
+            compressed_points: compressed.as_ref().map(CompressedRecord::len),
             mean_abs_err_v: objective * self.c_v / samples,
             model_v,
             stats,
@@ -556,6 +593,7 @@ impl HysteresisFit {
             v_v,
             y_lpm,
             range: self.range,
+            compressed: None,
         })
     }
 }
@@ -610,8 +648,14 @@ pub struct HysteresisFitResult {
     /// The identified parameters in the paper's parameterisation, normalised
     /// to A_N = g₀ + Σ g_j = 1 and a₂ > 0 (module docs).
     pub params: InversePiParams,
-    /// L of eq. (6) at `params` (dimensionless, scaled units).
+    /// L of eq. (6) at `params` (dimensionless, scaled units), on every
+    /// sample of the record.
     pub objective: f64,
+    /// With compression: L on the record's trend ŷ (the objective a
+    /// compressed fit minimises; equal to `objective` without a deadband).
+    pub trend_objective: Option<f64>,
+    /// With compression: the points the search evaluated per objective.
+    pub compressed_points: Option<usize>,
     /// Mean absolute voltage error c_v·L/K over the K samples, V.
     pub mean_abs_err_v: f64,
     /// `Φ̂⁻¹[y](k)` of the fitted model for every sample, V (Figure 5).
@@ -1007,6 +1051,8 @@ struct Eq6Problem<'a> {
     v_v: &'a [f64],
     y_lpm: &'a [f64],
     range: VoltRange,
+    /// The compressed record whose weighted objective is the cost.
+    compressed: Option<&'a CompressedRecord>,
 }
 
 impl Problem for Eq6Problem<'_> {
@@ -1016,11 +1062,12 @@ impl Problem for Eq6Problem<'_> {
 
     fn cost(&self, theta: &[f64]) -> f64 {
         let params = self.space.decode(theta);
-        match InversePi::new(params, self.range) {
-            Ok(m) => m
+        match (InversePi::new(params, self.range), self.compressed) {
+            (Ok(m), Some(c)) => c.objective(&m).unwrap_or(f64::INFINITY),
+            (Ok(m), None) => m
                 .sum_abs_error(self.y_lpm, self.v_v)
                 .unwrap_or(f64::INFINITY),
-            Err(_) => f64::INFINITY,
+            (Err(_), _) => f64::INFINITY,
         }
     }
 }

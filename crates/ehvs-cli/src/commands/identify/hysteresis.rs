@@ -10,6 +10,9 @@ use clap::Args;
 use ehvs::core::inverse::InversePiParams;
 use ehvs::data::csv::{Measurement, read_measurement};
 use ehvs::data::inverse_file::write_inverse_file;
+use ehvs::ident::compress::{
+    CompressOptions, DEFAULT_RESOLUTION_LPM, DEFAULT_RESOLUTION_V, estimate_noise_std,
+};
 use ehvs::ident::{HysteresisFit, HysteresisFitResult};
 use ehvs::optim::DEFAULT_SEED;
 use ehvs::optim::{Progress, StopReason};
@@ -17,7 +20,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use super::{Columns, column};
-use crate::args::{number, seed, whole};
+use crate::args::{non_negative, number, seed, whole};
 use crate::output::{Layout, Out, outln};
 
 #[derive(Debug, Args)]
@@ -52,12 +55,45 @@ pub struct HysteresisArgs {
     /// Do not seed the swarm with the paper's values (7)–(10).
     #[arg(long)]
     no_paper_seed: bool,
+    /// Fit every sample instead of the compressed record (extrema kept
+    /// exactly, monotone stretches pooled at --resolution-lpm/--resolution-v).
+    #[arg(long)]
+    no_compress: bool,
+    /// Deadband of the compression, L/min, or `auto` (10 times the noise σ
+    /// estimated from the first differences): noisy records are fitted on
+    /// their trend, at a cost independent of the sampling rate. 0 (default)
+    /// keeps every reversal, exact for the model's memory.
+    #[arg(long, value_name = "LPM|auto", default_value = "0", value_parser = deadband)]
+    deadband_lpm: Deadband,
+    /// Flow resolution of the compression's bins, L/min.
+    #[arg(long, default_value_t = DEFAULT_RESOLUTION_LPM, allow_negative_numbers = true, value_parser = non_negative)]
+    resolution_lpm: f64,
+    /// Voltage resolution of the compression's bins, V.
+    #[arg(long, default_value_t = DEFAULT_RESOLUTION_V, allow_negative_numbers = true, value_parser = non_negative)]
+    resolution_v: f64,
     #[command(flatten)]
     columns: Columns,
     /// Print one JSON object instead of the tables.
     #[arg(long)]
     json: bool,
 }
+
+/// `--deadband-lpm`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Deadband {
+    Lpm(f64),
+    Auto,
+}
+
+fn deadband(text: &str) -> Result<Deadband, String> {
+    if text == "auto" {
+        return Ok(Deadband::Auto);
+    }
+    non_negative(text).map(Deadband::Lpm)
+}
+
+/// How many noise σ the `auto` deadband is.
+const AUTO_DEADBAND_SIGMAS: f64 = 10.0;
 
 /// A progress bar on stderr, or nothing when stderr is not a terminal.
 fn bar(len: u64, what: &str) -> Option<ProgressBar> {
@@ -86,6 +122,22 @@ pub fn run(a: &HysteresisArgs, out: &mut Out) -> Result<()> {
         .with_paper_seed(!a.no_paper_seed);
     let m = read_measurement(&a.data, &a.columns.spec("v", HysteresisFit::MIN_SAMPLES))?;
     let (v, y) = (column(&m, "v")?, column(&m, "y")?);
+    let compression = if a.no_compress {
+        None
+    } else {
+        let delta = match a.deadband_lpm {
+            Deadband::Lpm(x) => x,
+            Deadband::Auto => AUTO_DEADBAND_SIGMAS * estimate_noise_std(y),
+        };
+        Some(
+            CompressOptions::new()
+                .with_deadband_lpm(delta)
+                .context("--deadband-lpm")?
+                .with_resolution(a.resolution_lpm, a.resolution_v)
+                .context("--resolution-lpm/--resolution-v")?,
+        )
+    };
+    let fit = fit.with_compression(compression);
 
     let pb = bar(
         u64::from(fit.runs()) * (fit.max_iterations() + 1),
@@ -122,7 +174,10 @@ pub fn run(a: &HysteresisArgs, out: &mut Out) -> Result<()> {
     write_inverse_file(&a.out, &result.params, &comment)?;
 
     if a.json {
-        out.json(&HysteresisJson::new(&result, &a.data, &a.out), Layout::Line)
+        out.json(
+            &HysteresisJson::new(&result, &a.data, &a.out, compression),
+            Layout::Line,
+        )
     } else {
         print_hysteresis(out, &result, &m, &a.out);
         Ok(())
@@ -138,6 +193,9 @@ struct HysteresisJson<'a> {
     seed: u64,
     evaluations: u64,
     seconds: f64,
+    trend_objective: Option<f64>,
+    compressed_points: Option<usize>,
+    deadband_lpm: Option<f64>,
     max_abs_arg: f64,
     saturated_samples: u64,
     best_run: usize,
@@ -158,8 +216,16 @@ struct RunJson {
 }
 
 impl<'a> HysteresisJson<'a> {
-    fn new(r: &'a HysteresisFitResult, data: &Path, out: &Path) -> Self {
+    fn new(
+        r: &'a HysteresisFitResult,
+        data: &Path,
+        out: &Path,
+        compression: Option<CompressOptions>,
+    ) -> Self {
         Self {
+            trend_objective: r.trend_objective,
+            compressed_points: r.compressed_points,
+            deadband_lpm: compression.map(|c| c.deadband_lpm()),
             objective: r.objective,
             mean_abs_err_v: r.mean_abs_err_v,
             params: &r.params,
@@ -224,6 +290,12 @@ fn print_hysteresis(o: &mut Out, r: &HysteresisFitResult, m: &Measurement, out: 
         p.c_g[2]
     );
     outln!(o, "objective (eq. 6)     {:.6}", r.objective);
+    if let (Some(t), Some(n)) = (r.trend_objective, r.compressed_points) {
+        outln!(
+            o,
+            "fitted on {n} compressed points; objective on the trend {t:.6}"
+        );
+    }
     outln!(o, "mean |v - v_model|    {:.4} V", r.mean_abs_err_v);
     outln!(
         o,
