@@ -44,6 +44,7 @@ pub mod comparison;
 mod error;
 pub mod figures;
 pub mod files;
+pub mod mismatch;
 pub mod paper;
 pub mod report;
 pub mod results;
@@ -277,6 +278,8 @@ pub struct DemoRun {
     pub paper_case: section4::PaperCase,
     /// Section 5: cascade vs parallel, step disturbance, white noise.
     pub section5: section5::Section5,
+    /// The identification chain on the realistic rig (model mismatch).
+    pub mismatch: mismatch::Mismatch,
     /// Wall-clock time of each compute stage, in [`Stage::ALL`] order.
     pub timings: Vec<StageTiming>,
     /// Wall-clock time of the whole computation.
@@ -367,7 +370,9 @@ pub fn run(options: &DemoOptions, observer: &dyn DemoObserver) -> Result<DemoRun
             seeds.section5_rig,
         )
     })?;
+    let mismatch = mismatch::run(&inverse, &seeds)?;
     Ok(DemoRun {
+        mismatch,
         options: *options,
         budget,
         seeds,

@@ -86,6 +86,7 @@ pub fn build(run: &DemoRun, rows: &[Row]) -> Report {
         .section(section3(run))
         .section(section4(run))
         .section(section5(run))
+        .section(super::mismatch::section(&run.mismatch))
         .section(convergence_section(run))
         .section(files_section(run))
         .section(run_section(run))

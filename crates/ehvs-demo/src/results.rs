@@ -54,6 +54,8 @@ pub struct Results<'a> {
     pub section4: Section4Out,
     /// Section 5: cascade vs parallel, disturbance and noise runs.
     pub section5: Section5Out,
+    /// The identification chain on the realistic rig.
+    pub model_mismatch: super::mismatch::MismatchOut,
     /// The paper-vs-run table.
     pub paper_vs_run: &'a [Row],
     /// Wall-clock seconds per stage and in total: machine-dependent, the
@@ -633,6 +635,7 @@ impl<'a> Results<'a> {
                     tuned: TuningOut::from(&run.paper_case.tuning),
                 },
             },
+            model_mismatch: (&run.mismatch).into(),
             section5: Section5Out {
                 rig_seed: s5.cascade.seed,
                 gains: s5.gains,
