@@ -195,6 +195,18 @@ impl PlantArgs {
             _ => Ok((paper_plant(), "the paper's P_n, eq. (13)".to_owned())),
         }
     }
+
+    /// The plant, its file's `[[candidates]]` models (none without a
+    /// file) and where it came from (`--robust`).
+    pub fn load_with_candidates(&self) -> Result<(Tf, Vec<Tf>, String)> {
+        if let Some(path) = &self.plant {
+            let f = read_plant_file(path)?;
+            let c = f.candidates.into_iter().map(|c| c.plant).collect();
+            return Ok((f.plant, c, path.display().to_string()));
+        }
+        let (p, from) = self.load()?;
+        Ok((p, Vec::new(), from))
+    }
 }
 
 /// The weights of eqs. (19)-(20) and the constraint margin.

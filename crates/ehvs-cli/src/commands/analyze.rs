@@ -13,16 +13,21 @@ use anyhow::{Result, bail};
 use clap::Args;
 use ehvs::core::pid::PidGains;
 use ehvs::data::pid_file::read_pid_file;
-use ehvs::design::analysis::{SampledDataCheck, analyze, sampled_data_check};
+use ehvs::design::analysis::{SampledDataCheck, analyze, sampled_data_check_spec};
 use ehvs::design::closed_loop::{PAPER_PLANT_DEN, PAPER_PLANT_NUM};
+use ehvs::design::robust::{ModelSet, RobustCertificate, certify};
+use ehvs::design::sampled::{MAX_DELAY_SAMPLES, SampledCheck, SampledSpec, sampled_check};
 use ehvs::design::weights::Weights;
 use ehvs::lti::Tf;
 use serde::Serialize;
 
-use crate::args::{PlantArgs, WeightArgs, number, positive};
+use crate::args::{PlantArgs, WeightArgs, number, positive, whole};
 use crate::format::{TfJson, im_sign, sig, tf_string};
 use crate::output::{Layout, Out, outln};
-use crate::view::analysis::{AnalysisJson, Head, SetupJson, print_analysis};
+use crate::view::analysis::{
+    ActiveJson, AnalysisJson, Head, ModelJson, SampledCertJson, SetupJson, active_json,
+    models_json, print_active, print_analysis, print_models, print_sampled_check,
+};
 
 /// What the discrete check runs, in words (also in the JSON).
 const DISCRETISATION: &str = "plant: zero-order hold (exact for the held actuator command); PID: ehvs-core discrete PID, integral by Tustin, derivative by backward Euler through k_d s/(tau_f s + 1)";
@@ -55,6 +60,12 @@ pub struct AnalyzeArgs {
     /// Derivative filter time constant of the discrete PID, s. Default: ts/10.
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = number)]
     tau_f: Option<f64>,
+    /// Samples of computation or transport delay in the sampled loop (z^-K), at most 16.
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole::<u32>)]
+    delay_samples: u32,
+    /// Check every model of the plant file (the nominal one and each [[candidates]] entry), continuous and sampled.
+    #[arg(long)]
+    robust: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -70,6 +81,34 @@ struct AnalyzeJson<'a> {
     sampled: SampledJson<'a>,
     #[serde(skip_serializing_if = "Option::is_none")]
     paper_printed: Option<PaperPrinted>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    models: Option<Vec<ModelJson>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robust: Option<RobustJson>,
+}
+
+/// The verdict over the model set (`--robust`).
+#[derive(Debug, Serialize)]
+struct RobustJson {
+    feasible: bool,
+    gamma: f64,
+    gamma_upper_bound: f64,
+    worst_max_pole_re: f64,
+    worst_max_pole_abs: Option<f64>,
+    active: Vec<ActiveJson>,
+}
+
+impl From<&RobustCertificate> for RobustJson {
+    fn from(c: &RobustCertificate) -> Self {
+        Self {
+            feasible: c.feasible,
+            gamma: c.gamma,
+            gamma_upper_bound: c.gamma_upper_bound,
+            worst_max_pole_re: c.worst_max_pole_re,
+            worst_max_pole_abs: c.worst_max_pole_abs,
+            active: active_json(c),
+        }
+    }
 }
 
 /// The norms the paper prints for its gains.
@@ -79,18 +118,17 @@ struct PaperPrinted {
     wt_t_hinf: f64,
 }
 
-/// The sampled-data check.
+/// The sampled-data check: constraints (24)-(25) certified, then the
+/// margins and unweighted peaks.
 #[derive(Debug, Serialize)]
 struct SampledJson<'a> {
-    ts_s: f64,
-    tau_f_s: f64,
+    #[serde(flatten)]
+    certified: SampledCertJson,
     discretisation: &'static str,
     plant_z: TfJson<'a>,
     pid_z: TfJson<'a>,
     poles_z: Vec<PoleZ>,
-    max_pole_abs: f64,
     equivalent_max_pole_re: f64,
-    stable: bool,
     gain_margin_db: Option<f64>,
     phase_margin_deg: Option<f64>,
     w_gc_rad_s: Option<f64>,
@@ -108,12 +146,11 @@ struct PoleZ {
     abs: f64,
 }
 
-impl<'a> From<&'a SampledDataCheck> for SampledJson<'a> {
-    fn from(sd: &'a SampledDataCheck) -> Self {
+impl<'a> SampledJson<'a> {
+    fn new(sd: &'a SampledDataCheck, c: &SampledCheck) -> Self {
         let m = sd.margins;
         Self {
-            ts_s: sd.ts_s,
-            tau_f_s: sd.tau_f_s,
+            certified: SampledCertJson::from(c),
             discretisation: DISCRETISATION,
             plant_z: (&sd.plant_z).into(),
             pid_z: (&sd.controller_z).into(),
@@ -126,9 +163,7 @@ impl<'a> From<&'a SampledDataCheck> for SampledJson<'a> {
                     abs: p.norm(),
                 })
                 .collect(),
-            max_pole_abs: sd.max_pole_abs,
             equivalent_max_pole_re: sd.equivalent_max_pole_re,
-            stable: sd.stable,
             gain_margin_db: m.gain_margin.map(|g| 20.0 * g.log10()),
             phase_margin_deg: m.phase_margin_deg,
             w_gc_rad_s: m.w_gc_rad_s,
@@ -142,7 +177,7 @@ impl<'a> From<&'a SampledDataCheck> for SampledJson<'a> {
 
 /// Runs `ehvs analyze`.
 pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
-    let (plant, from) = a.plant.load()?;
+    let (plant, candidates, from) = a.plant.load_with_candidates()?;
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
     let gains = match (&a.pid, a.kp, a.ki, a.kd) {
@@ -151,17 +186,37 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         _ => bail!("give --kp, --ki and --kd, or --pid FILE"),
     };
     let an = analyze(&plant, &gains, &w, margin)?;
-    let sd = sampled_data_check(&plant, &gains, a.ts, a.tau_f, &an)?;
+    if a.delay_samples > MAX_DELAY_SAMPLES {
+        bail!(
+            "--delay-samples: {}: must be at most {MAX_DELAY_SAMPLES}",
+            a.delay_samples
+        );
+    }
+    let spec = SampledSpec {
+        tau_f_s: a.tau_f,
+        delay_samples: a.delay_samples,
+        ..SampledSpec::new(a.ts)
+    };
+    let sd = sampled_data_check_spec(&plant, &gains, spec, &an)?;
+    let sc = sampled_check(&plant, &gains, &w, spec, margin)?;
+    let robust = if a.robust {
+        let set = ModelSet::with_candidates(plant.clone(), &candidates).with_sampled(Some(spec));
+        Some(certify(&set, &gains, &w, margin)?)
+    } else {
+        None
+    };
     let paper = is_paper_case(&plant, &w, &gains);
     if a.json {
         let rest = AnalyzeJson {
             analysis: AnalysisJson::from(&an),
             setup: SetupJson::new(&plant, &w),
-            sampled: SampledJson::from(&sd),
+            sampled: SampledJson::new(&sd, &sc),
             paper_printed: paper.then_some(PaperPrinted {
                 ws_s_hinf: 0.99999999,
                 wt_t_hinf: 0.99983193,
             }),
+            models: robust.as_ref().map(models_json),
+            robust: robust.as_ref().map(RobustJson::from),
         };
         return out.json_headed(&Head::new(&an, &gains, None), &rest, Layout::Pretty);
     }
@@ -192,7 +247,27 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         );
     }
     outln!(out);
+    print_sampled_check(out, &sc);
+    outln!(out);
     print_sampled(out, &sd, an.check.max_pole_re);
+    if let Some(c) = &robust {
+        outln!(out);
+        outln!(
+            out,
+            "Model set: the nominal plant and the plant file's candidates ({} models), continuous and sampled at T = {} s",
+            c.models.len(),
+            sig(a.ts, 6)
+        );
+        print_models(out, c);
+        print_active(out, c);
+        outln!(
+            out,
+            "  feasible on every model: {} (worst constrained norm gamma in [{:.12}, {:.12}])",
+            if c.feasible { "yes" } else { "NO" },
+            c.gamma,
+            c.gamma_upper_bound
+        );
+    }
     Ok(())
 }
 
@@ -207,7 +282,7 @@ fn is_paper_case(plant: &Tf, w: &Weights, g: &PidGains) -> bool {
 fn print_sampled(out: &mut Out, sd: &SampledDataCheck, max_re: f64) {
     outln!(
         out,
-        "Sampled-data check at Ts = {} s (tau_f = {} s)",
+        "Sampled-data margins at Ts = {} s (tau_f = {} s)",
         sig(sd.ts_s, 6),
         sig(sd.tau_f_s, 6)
     );
@@ -248,7 +323,10 @@ fn print_sampled(out: &mut Out, sd: &SampledDataCheck, max_re: f64) {
     }
     outln!(out, "  stable: {}", if sd.stable { "yes" } else { "NO" });
     if sd.warnings.is_empty() {
-        outln!(out, "  no warnings: sampling keeps stability and margins");
+        outln!(
+            out,
+            "  no margin warnings (constraints (24)-(25) on the sampled loop: above)"
+        );
     }
     for wng in &sd.warnings {
         outln!(out, "  WARNING: {wng}");

@@ -265,6 +265,21 @@ pub fn sampled_data_check(
         tau_f_s,
         ..SampledSpec::new(ts_s)
     };
+    sampled_data_check_spec(plant, gains, spec, cont)
+}
+
+/// [`sampled_data_check`] for any [`SampledSpec`] (delay, integral rule,
+/// loop-gain factor).
+///
+/// # Errors
+/// As [`sampled_data_check`].
+pub fn sampled_data_check_spec(
+    plant: &Tf,
+    gains: &PidGains,
+    spec: SampledSpec,
+    cont: &LoopAnalysis,
+) -> Result<SampledDataCheck, DesignError> {
+    let ts_s = spec.ts_s;
     let lp = SampledLoop::new(plant, spec)?;
     let cl = lp.closed_loop(gains)?;
     let st = lp.stability(gains)?;

@@ -18,6 +18,8 @@
 //! - [`sampled`]: (24)–(25) certified on the sampled loop that runs (ZOH
 //!   plant, the discrete PID, k_v, delay), stability by Schur–Cohn, the
 //!   min-max objective γ and the largest feasible sample time;
+//! - [`robust`]: (24)–(25) on a model set, continuous and sampled; the
+//!   worst-case decay design, the min-max gains and the W_S scaling;
 //! - [`sweep`]: frequency grids and peak search used by the refinement.
 //!
 //! Everything returns data; nothing prints.
@@ -32,6 +34,7 @@ pub mod cutoff;
 pub mod gain_bounds;
 pub mod problem;
 pub mod refine;
+pub mod robust;
 pub mod sampled;
 pub mod spectrum;
 pub mod sweep;

@@ -570,6 +570,55 @@ impl SampledLoop {
     }
 }
 
+/// Both sampled norms of one set of gains, uncertified
+/// ([`SampledLoop::norms_estimate`]); stability is still certified.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormsEstimate {
+    /// `|W_S S_d|` at the best point found (`+∞` unless stable).
+    pub ws_s: f64,
+    /// `|W_T T_d|` at the best point found (`+∞` unless stable).
+    pub wt_t: f64,
+    /// `|z|max` of the sampled loop.
+    pub max_pole_abs: f64,
+    /// Whether the loop is certified stable.
+    pub stable: bool,
+}
+
+impl SampledLoop {
+    /// The two norms of [`SampledLoop::gamma_estimate`] separately (a
+    /// search that constrains one and minimises the other needs both).
+    ///
+    /// # Errors
+    /// As [`SampledLoop::gamma`].
+    pub fn norms_estimate(
+        &self,
+        gains: &PidGains,
+        w: &Weights,
+    ) -> Result<NormsEstimate, DesignError> {
+        let cl = self.closed_loop(gains)?;
+        let verdict = schur_stability(&cl.char_poly)?;
+        let max_pole_abs = cl
+            .char_poly
+            .roots()?
+            .iter()
+            .fold(0.0_f64, |m, p| m.max(p.norm()));
+        if verdict != SchurStability::Stable {
+            return Ok(NormsEstimate {
+                ws_s: f64::INFINITY,
+                wt_t: f64::INFINITY,
+                max_pole_abs,
+                stable: false,
+            });
+        }
+        Ok(NormsEstimate {
+            ws_s: WeightedSampled::new(w.ws(), &cl.s_d)?.estimate().value,
+            wt_t: WeightedSampled::new(w.wt(), &cl.t_d)?.estimate().value,
+            max_pole_abs,
+            stable: true,
+        })
+    }
+}
+
 fn check_margin(margin: f64) -> Result<(), DesignError> {
     if margin.is_finite() && (0.0..1.0).contains(&margin) {
         Ok(())

@@ -201,7 +201,7 @@ pub struct TuningResult {
 /// `kp = ±kp_max·10^−a` (the sign of the plant's high-frequency gain),
 /// `ki = ki_bound·10^−b` for `a, b ∈ {1, 2, 3}`, at most a third of the
 /// swarm.
-fn small_gain_seeds(plant: &Tf, b: &GainBounds, swarm: usize) -> Vec<Vec<f64>> {
+pub(crate) fn small_gain_seeds(plant: &Tf, b: &GainBounds, swarm: usize) -> Vec<Vec<f64>> {
     let n = plant.num().coeffs();
     let d = plant.den().coeffs();
     let sign = if n[0] / d[0] >= 0.0 { 1.0 } else { -1.0 };
