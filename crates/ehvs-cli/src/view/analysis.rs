@@ -35,6 +35,14 @@ pub struct Head {
 }
 
 impl Head {
+    /// The same head with another verdict (a robust or sampled design is
+    /// feasible only if every constrained loop is).
+    #[must_use]
+    pub fn with_feasible(mut self, feasible: bool) -> Self {
+        self.feasible = feasible;
+        self
+    }
+
     /// The head of `an` for `gains` (`seed`: the tuning's, if any).
     pub fn new(an: &LoopAnalysis, gains: &PidGains, seed: Option<u64>) -> Self {
         let c = &an.check;

@@ -12,6 +12,8 @@
 //! - [`problem`]: (23)–(25) as an [`ehvs_optim::Problem`];
 //! - [`refine`]: the SLP boundary refinement after the swarm (with the tiny
 //!   LP solver of `lp.rs`);
+//! - [`infeasible`]: the min-max gains of an infeasible spec and the ways
+//!   out (a shorter sample time, a scaled W_S);
 //! - [`tuning`]: swarm, refinement and certificate in one call;
 //! - [`analysis`]: margins, the sampled loop's margins and warnings, and
 //!   the Bode data of Figure 13 for given gains;
@@ -32,6 +34,7 @@ pub mod check;
 pub mod closed_loop;
 pub mod cutoff;
 pub mod gain_bounds;
+pub mod infeasible;
 pub mod problem;
 pub mod refine;
 pub mod robust;

@@ -1,9 +1,13 @@
-//! `ehvs design pid [--plant FILE | --num .. --den ..]`: the robust PID of
-//! (23)–(25), certified by the H∞ norm; `--out` writes `pid.toml`.
+//! `ehvs design pid [--plant FILE | --num .. --den ..] [--ts T
+//! [--delay-samples K]] [--robust]`: the robust PID of (23)–(25), certified
+//! by the H∞ norm; with `--ts` the constraints hold on the sampled loop
+//! too, with `--robust` on every model of the plant file; `--out` writes
+//! `pid.toml`.
 //!
 //! `--json` prints `{"kp","ki","kd","ws_s_hinf","wt_t_hinf",
 //! "max_pole_re","feasible","seed", …}` (more fields follow those, see
-//! [`crate::view::analysis`]).
+//! [`crate::view::analysis`]); an infeasible spec adds `"infeasible"` (the
+//! min-max gains, `γ*` certified, the ways out) and exits 2.
 
 use std::path::PathBuf;
 
@@ -12,6 +16,9 @@ use clap::Args;
 use ehvs::data::pid_file::write_pid_file;
 use ehvs::design::analysis::{LoopAnalysis, analyze};
 use ehvs::design::gain_bounds::GainBounds;
+use ehvs::design::infeasible::{Infeasibility, diagnose};
+use ehvs::design::robust::{Goal, ModelSet, RobustOptions, RobustResult, tune_robust};
+use ehvs::design::sampled::{MAX_DELAY_SAMPLES, SampledSpec};
 use ehvs::design::tuning::{TuningOptions, TuningResult, tune_pid};
 use ehvs::design::weights::Weights;
 use ehvs::lti::Tf;
@@ -19,10 +26,13 @@ use ehvs::optim::DEFAULT_SEED;
 use ehvs::optim::StopReason;
 use serde::Serialize;
 
-use crate::args::{PlantArgs, WeightArgs, seed};
+use crate::args::{PlantArgs, WeightArgs, number, positive, seed, whole};
 use crate::format::{opt_num, sig, tf_string};
 use crate::output::{Layout, Out, outln};
-use crate::view::analysis::{AnalysisJson, Head, SetupJson, print_analysis};
+use crate::view::analysis::{
+    ActiveJson, AnalysisJson, Head, ModelJson, SampledCertJson, SetupJson, active_json,
+    models_json, print_active, print_analysis, print_models, print_sampled_check,
+};
 
 /// Arguments of `ehvs design pid`.
 #[derive(Debug, Args)]
@@ -35,6 +45,19 @@ pub struct PidArgs {
     #[arg(long, value_name = "S", default_value_t = DEFAULT_SEED,
           allow_negative_numbers = true, value_parser = seed)]
     seed: u64,
+    /// Sample time of the loop that runs, s: (24)-(25) must hold on the sampled loop too; the objective becomes the largest sampled pole modulus.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive)]
+    ts: Option<f64>,
+    /// Derivative filter time constant of the discrete PID, s (with --ts). Default: ts/10.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = number,
+          requires = "ts")]
+    tau_f: Option<f64>,
+    /// Samples of computation or transport delay in the sampled loop (z^-K), at most 16 (with --ts).
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole::<u32>)]
+    delay_samples: u32,
+    /// Constrain every model of the plant file (the nominal one and each [[candidates]] entry); the objective is the worst-case decay rate.
+    #[arg(long)]
+    robust: bool,
     /// Write the tuned gains to this TOML file ([pid] kp/ki/kd); only if they are certified feasible.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -59,10 +82,203 @@ struct TuningJson<'a> {
     refine_stop: Option<String>,
     refine_iterations: Option<u64>,
     seconds: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    infeasible: Option<InfeasibleJson>,
+}
+
+/// What `design pid --ts/--robust --json` adds to the nominal analysis.
+#[derive(Debug, Serialize)]
+struct RobustTuningJson<'a> {
+    #[serde(flatten)]
+    analysis: AnalysisJson,
+    #[serde(flatten)]
+    setup: SetupJson<'a>,
+    margin: f64,
+    bounds: &'a GainBounds,
+    /// The objective's value, 1/s.
+    objective: f64,
+    objective_is: &'static str,
+    worst_max_pole_re: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_pole_abs: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_pole_ln_over_ts: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sampled: Option<SampledCertJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    models: Option<Vec<ModelJson>>,
+    active: Vec<ActiveJson>,
+    evaluations: u64,
+    swarm_iterations: u64,
+    swarm_stop: StopReason,
+    stop: String,
+    seconds: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    infeasible: Option<InfeasibleJson>,
+}
+
+/// The `"infeasible"` block.
+#[derive(Debug, Serialize)]
+struct InfeasibleJson {
+    /// `γ*`, proven lower bound.
+    gamma: f64,
+    gamma_upper_bound: f64,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    binding_models: Vec<usize>,
+    active: Vec<ActiveJson>,
+    ws_scale: Option<WsScaleJson>,
+    sample_time: Option<SampleTimeJson>,
+    remedies: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+struct WsScaleJson {
+    factor: f64,
+    m1: f64,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct SampleTimeJson {
+    continuous_gamma_upper_bound: f64,
+    ts_s: Option<f64>,
+    trials: Vec<TrialJson>,
+}
+
+#[derive(Debug, Serialize)]
+struct TrialJson {
+    ts_s: f64,
+    gamma_upper_bound: f64,
+    feasible: bool,
+}
+
+/// The ways out, in words, each with the command to run next.
+fn remedies(d: &Infeasibility, w: &Weights, limit: f64, next: &str) -> Vec<String> {
+    let mut r = Vec::new();
+    if let Some(t) = &d.sample_time {
+        match t.ts_s {
+            Some(ts) => r.push(format!(
+                "a shorter sample time: feasible at T = {} s (min-max gamma* <= {}); next: ehvs design pid{next} --ts {} (and this command's other flags)",
+                sig(ts, 4),
+                sig(
+                    t.trials.last().map_or(f64::NAN, |x| x.gamma_upper_bound),
+                    10
+                ),
+                sig(ts, 4)
+            )),
+            None if t.continuous_gamma_upper_bound > limit => r.push(format!(
+                "no sample time helps: the continuous constraints alone are infeasible (min-max gamma* = {})",
+                sig(t.continuous_gamma_upper_bound, 10)
+            )),
+            None => r.push(format!(
+                "no sample time down to {} s found feasible",
+                sig(t.trials.last().map_or(f64::NAN, |x| x.ts_s), 4)
+            )),
+        }
+    }
+    match d.ws_scale {
+        Some(s) => r.push(format!(
+            "a looser W_S: scale W_S (that is M1, eq. 19) by {} (M1 = {} instead of {}); next: ehvs design pid{next} --m1 {}",
+            sig(s.factor, 8),
+            sig(s.m1, 8),
+            w.bounds().m1,
+            sig(s.m1 * (1.0 - 1e-6), 8)
+        )),
+        None => r.push(
+            "no scaling of W_S alone helps: the W_T constraints alone cannot be met".to_owned(),
+        ),
+    }
+    r.push(format!(
+        "or accept gamma = {} > 1 with the min-max gains",
+        sig(d.min_max.certificate.gamma_upper_bound, 10)
+    ));
+    r
+}
+
+fn infeasible_json(d: &Infeasibility, w: &Weights, limit: f64, next: &str) -> InfeasibleJson {
+    let c = &d.min_max.certificate;
+    InfeasibleJson {
+        gamma: c.gamma,
+        gamma_upper_bound: c.gamma_upper_bound,
+        kp: d.min_max.gains.kp,
+        ki: d.min_max.gains.ki,
+        kd: d.min_max.gains.kd,
+        binding_models: d.binding_models.clone(),
+        active: active_json(c),
+        ws_scale: d.ws_scale.map(|s| WsScaleJson {
+            factor: s.factor,
+            m1: s.m1,
+            kp: s.gains.kp,
+            ki: s.gains.ki,
+            kd: s.gains.kd,
+        }),
+        sample_time: d.sample_time.as_ref().map(|t| SampleTimeJson {
+            continuous_gamma_upper_bound: t.continuous_gamma_upper_bound,
+            ts_s: t.ts_s,
+            trials: t
+                .trials
+                .iter()
+                .map(|x| TrialJson {
+                    ts_s: x.ts_s,
+                    gamma_upper_bound: x.gamma_upper_bound,
+                    feasible: x.feasible,
+                })
+                .collect(),
+        }),
+        remedies: remedies(d, w, limit, next),
+    }
+}
+
+fn print_infeasible(out: &mut Out, d: &Infeasibility, w: &Weights, limit: f64, next: &str) {
+    let c = &d.min_max.certificate;
+    let g = d.min_max.gains;
+    outln!(out);
+    outln!(
+        out,
+        "  INFEASIBLE: no gains found with every constrained norm <= {limit}"
+    );
+    outln!(
+        out,
+        "  min-max gains (minimise gamma, the worst constrained norm): kp = {}, ki = {}, kd = {}",
+        sig(g.kp, 10),
+        sig(g.ki, 10),
+        sig(g.kd, 10)
+    );
+    outln!(
+        out,
+        "    gamma* in [{:.12}, {:.12}] (certified for these gains; their optimality is a seeded search's), binding on model(s) {:?}",
+        c.gamma,
+        c.gamma_upper_bound,
+        d.binding_models
+    );
+    print_active(out, c);
+    outln!(out, "  ways out:");
+    for r in remedies(d, w, limit, next) {
+        outln!(out, "    - {r}");
+    }
+}
+
+/// The flags to repeat in a suggested next command.
+fn next_flags(a: &PidArgs) -> String {
+    let mut s = String::new();
+    if a.robust {
+        s.push_str(" --robust");
+    }
+    if a.delay_samples > 0 {
+        s.push_str(&format!(" --delay-samples {}", a.delay_samples));
+    }
+    s
 }
 
 /// Runs `ehvs design pid`.
 pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
+    if a.ts.is_some() || a.robust {
+        return run_robust(a, out);
+    }
     let (plant, from) = a.plant.load()?;
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
@@ -73,6 +289,17 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
     };
     let r = tune_pid(&plant, &w, &opts)?;
     let an = analyze(&plant, &r.gains, &w, margin)?;
+    let diag = if r.feasible {
+        None
+    } else {
+        let ro = RobustOptions {
+            seed: a.seed,
+            margin,
+            ..RobustOptions::default()
+        };
+        Some(diagnose(&ModelSet::nominal(plant.clone()), &w, &ro)?)
+    };
+    let next = next_flags(a);
     if a.json {
         let rest = TuningJson {
             analysis: AnalysisJson::from(&an),
@@ -86,6 +313,9 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
             refine_stop: r.refinement.as_ref().map(|f| f.stop.to_string()),
             refine_iterations: r.refinement.as_ref().map(|f| f.iterations),
             seconds: r.elapsed.as_secs_f64(),
+            infeasible: diag
+                .as_ref()
+                .map(|d| infeasible_json(d, &w, 1.0 - margin, &next)),
         };
         out.json_headed(
             &Head::new(&an, &r.gains, Some(r.seed)),
@@ -94,11 +324,15 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         )?;
     } else {
         print_pid(out, &r, &an, &plant, &from, &w);
+        if let Some(d) = &diag {
+            print_infeasible(out, d, &w, 1.0 - margin, &next);
+        }
     }
-    if !r.feasible {
+    if let Some(d) = &diag {
         bail!(
-            "specification infeasible: no stable gains found with both norms <= {} (least-violating gains shown{})",
+            "specification infeasible: no stable gains found with both norms <= {}; min-max gamma* = {} (ways out shown{})",
             1.0 - margin,
+            sig(d.min_max.certificate.gamma_upper_bound, 10),
             if a.out.is_some() {
                 "; nothing written"
             } else {
@@ -111,14 +345,7 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
             "ehvs design pid: robust PID of eqs. (23)-(25), certified by the H-infinity level set"
                 .to_owned(),
             format!("plant: {} = {}", from, tf_string(&plant)),
-            format!(
-                "weights: fc = {} Hz, M1 = {}, N1 = {}, M2 = {}, N2 = {}",
-                w.cutoff_hz(),
-                w.bounds().m1,
-                w.bounds().n1,
-                w.bounds().m2,
-                w.bounds().n2
-            ),
+            weights_comment(&w),
             format!(
                 "||W_S S||inf = {}, ||W_T T||inf = {}, max Re(pole) = {} rad/s, seed {}",
                 opt_num(r.check.ws_s.map(|n| n.value)),
@@ -133,6 +360,244 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn weights_comment(w: &Weights) -> String {
+    format!(
+        "weights: fc = {} Hz, M1 = {}, N1 = {}, M2 = {}, N2 = {}",
+        w.cutoff_hz(),
+        w.bounds().m1,
+        w.bounds().n1,
+        w.bounds().m2,
+        w.bounds().n2
+    )
+}
+
+/// `design pid --ts` and/or `--robust`: [`tune_robust`] on the model set.
+fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
+    let (plant, candidates, from) = a.plant.load_with_candidates()?;
+    let w = a.weights.weights()?;
+    let margin = a.weights.margin;
+    if a.delay_samples > MAX_DELAY_SAMPLES {
+        bail!(
+            "--delay-samples: {}: must be at most {MAX_DELAY_SAMPLES}",
+            a.delay_samples
+        );
+    }
+    if a.delay_samples > 0 && a.ts.is_none() {
+        bail!("--delay-samples: needs --ts (the delay is in samples of the sampled loop)");
+    }
+    let spec = a.ts.map(|ts| SampledSpec {
+        tau_f_s: a.tau_f,
+        delay_samples: a.delay_samples,
+        ..SampledSpec::new(ts)
+    });
+    let set = if a.robust {
+        ModelSet::with_candidates(plant.clone(), &candidates)
+    } else {
+        ModelSet::nominal(plant.clone())
+    }
+    .with_sampled(spec);
+    let opts = RobustOptions {
+        seed: a.seed,
+        margin,
+        ..RobustOptions::default()
+    };
+    let r = tune_robust(&set, &w, Goal::Decay, &opts)?;
+    let an = analyze(&plant, &r.gains, &w, margin)?;
+    let diag = if r.feasible {
+        None
+    } else {
+        Some(diagnose(&set, &w, &opts)?)
+    };
+    let next = next_flags(a);
+    let c = &r.certificate;
+    let nominal_sampled = c.models[0].sampled.as_ref();
+    if a.json {
+        let rest = RobustTuningJson {
+            analysis: AnalysisJson::from(&an),
+            setup: SetupJson::new(&plant, &w),
+            margin,
+            bounds: &r.bounds,
+            objective: r.objective,
+            objective_is: objective_is(spec.is_some()),
+            worst_max_pole_re: c.worst_max_pole_re,
+            max_pole_abs: c.worst_max_pole_abs,
+            max_pole_ln_over_ts: spec.map(|_| c.decay()),
+            sampled: nominal_sampled.map(SampledCertJson::from),
+            models: a.robust.then(|| models_json(c)),
+            active: active_json(c),
+            evaluations: r.evaluations,
+            swarm_iterations: r.iterations,
+            swarm_stop: r.swarm_stop,
+            stop: format!("{:?}", r.stop),
+            seconds: r.elapsed.as_secs_f64(),
+            infeasible: diag
+                .as_ref()
+                .map(|d| infeasible_json(d, &w, 1.0 - margin, &next)),
+        };
+        out.json_headed(
+            &Head::new(&an, &r.gains, Some(r.seed)).with_feasible(r.feasible),
+            &rest,
+            Layout::Pretty,
+        )?;
+    } else {
+        print_robust(out, a, &r, &an, &plant, &from, &w);
+        if let Some(d) = &diag {
+            print_infeasible(out, d, &w, 1.0 - margin, &next);
+        }
+    }
+    if let Some(d) = &diag {
+        bail!(
+            "specification infeasible on {}: min-max gamma* = {} (ways out shown{})",
+            set_words(&set),
+            sig(d.min_max.certificate.gamma_upper_bound, 10),
+            if a.out.is_some() {
+                "; nothing written"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(path) = &a.out {
+        let comment = vec![
+            format!(
+                "ehvs design pid: PID of eqs. (23)-(25) on {}, certified (H-infinity level set; sampled: interval branch and bound)",
+                set_words(&set)
+            ),
+            format!("plant: {} = {}", from, tf_string(&plant)),
+            weights_comment(&w),
+            format!(
+                "worst constrained norm {} (certified upper bound), objective {} 1/s ({}), seed {}",
+                c.gamma_upper_bound,
+                r.objective,
+                objective_is(spec.is_some()),
+                r.seed
+            ),
+        ];
+        write_pid_file(path, &r.gains, &comment)?;
+        if !a.json {
+            outln!(out, "wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn objective_is(sampled: bool) -> &'static str {
+    if sampled {
+        "worst ln|z|max/T over the models (the largest sampled pole modulus)"
+    } else {
+        "worst max Re(pole) over the models"
+    }
+}
+
+fn set_words(set: &ModelSet) -> String {
+    let models = if set.models.len() == 1 {
+        "the nominal model".to_owned()
+    } else {
+        format!("{} models", set.models.len())
+    };
+    match set.sampled {
+        Some(s) => format!(
+            "{models}, continuous and sampled at T = {} s ({} samples of delay)",
+            sig(s.ts_s, 6),
+            s.delay_samples
+        ),
+        None => format!("{models}, continuous"),
+    }
+}
+
+fn print_robust(
+    out: &mut Out,
+    a: &PidArgs,
+    r: &RobustResult,
+    an: &LoopAnalysis,
+    plant: &Tf,
+    from: &str,
+    w: &Weights,
+) {
+    let c = &r.certificate;
+    let sampled = c.models[0].sampled.is_some();
+    let b = w.bounds();
+    outln!(
+        out,
+        "PID design, eqs. (23)-(25) on {} models{}",
+        c.models.len(),
+        if sampled {
+            ", continuous and on the sampled loop"
+        } else {
+            ", continuous"
+        }
+    );
+    outln!(out, "  nominal plant ({from}): P(s) = {}", tf_string(plant));
+    outln!(
+        out,
+        "  weights: fc = {} Hz (wc = {:.6} rad/s), M1 = {}, N1 = {}, M2 = {}, N2 = {}",
+        w.cutoff_hz(),
+        w.cutoff_rad_s(),
+        b.m1,
+        b.n1,
+        b.m2,
+        b.n2
+    );
+    let g = r.bounds;
+    outln!(
+        out,
+        "  search box: kp [{}, {}], ki [{}, {}], kd [{}, {}]",
+        sig(g.kp[0], 6),
+        sig(g.kp[1], 6),
+        sig(g.ki[0], 6),
+        sig(g.ki[1], 6),
+        sig(g.kd[0], 6),
+        sig(g.kd[1], 6)
+    );
+    outln!(out);
+    outln!(out, "The nominal model, continuous:");
+    print_analysis(out, an, &r.gains);
+    if let Some(s) = &c.models[0].sampled {
+        outln!(out);
+        print_sampled_check(out, s);
+    }
+    if a.robust {
+        outln!(out);
+        outln!(out, "Every model:");
+        print_models(out, c);
+    }
+    outln!(out);
+    match c.worst_max_pole_abs {
+        Some(z) => outln!(
+            out,
+            "  objective: worst sampled |z|max = {:.12} (ln|z|/T = {:.9} 1/s); worst continuous max Re = {:.9} 1/s",
+            z,
+            c.decay(),
+            c.worst_max_pole_re
+        ),
+        None => outln!(
+            out,
+            "  objective: worst max Re(pole) = {:.12} 1/s",
+            c.worst_max_pole_re
+        ),
+    }
+    print_active(out, c);
+    outln!(
+        out,
+        "  seed {}; swarm: {} iterations ({}); {:?}; {} evaluations in {:.3} s",
+        r.seed,
+        r.iterations,
+        r.swarm_stop,
+        r.stop,
+        r.evaluations,
+        r.elapsed.as_secs_f64()
+    );
+    if r.feasible {
+        outln!(
+            out,
+            "  feasible: yes (every constrained norm certified <= {}; every loop certified stable)",
+            c.limit
+        );
+    } else {
+        outln!(out, "  feasible: NO");
+    }
 }
 
 fn print_pid(
