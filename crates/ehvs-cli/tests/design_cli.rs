@@ -326,3 +326,151 @@ fn every_flag_has_help_text() {
         }
     }
 }
+
+/// Issue 14: the paper's gains on the sampled loop at 0.1 s. Reference:
+/// `crates/ehvs/tests/refs/sampled_refs.rs` case `paper_t0p1` (mpmath,
+/// 50 digits): ||W_S S_d|| = 1.105208526883431609 at 5.00715613 rad/s.
+#[test]
+fn analyze_ts_reports_the_sampled_violation_of_24() {
+    let gains = [
+        "--kp",
+        "0.01153700",
+        "--ki",
+        "3.67703857",
+        "--kd",
+        "0.00000918",
+    ];
+    let mut args = vec!["analyze", "--ts", "0.1", "--json"];
+    args.extend(gains);
+    let v = json_of(&ehvs(&args));
+    let s = &v["sampled"];
+    assert!((num(s, "ws_s_hinf") - 1.105208526883431609).abs() < 1e-9);
+    assert!(num(s, "ws_s_upper_bound") >= 1.105208526883431609 - 1e-12);
+    assert!((num(s, "ws_s_peak_rad_s") - 5.007156131405509).abs() < 1e-3);
+    assert!(num(s, "wt_t_hinf") < 1.0);
+    assert_eq!(s["feasible"], Value::Bool(false));
+    assert!((num(s, "nyquist_rad_s") - PI / 0.1).abs() < 1e-12);
+    assert_eq!(s["continuous_peak_above_nyquist"], Value::Bool(true));
+    let mut args = vec!["analyze", "--ts", "0.1"];
+    args.extend(gains);
+    let text = String::from_utf8(ehvs(&args).stdout).unwrap();
+    assert!(
+        text.contains("WARNING: the sampled loop violates (24): ||W_S S_d|| = 1.105208527"),
+        "{text}"
+    );
+    assert!(text.contains("above the Nyquist frequency"), "{text}");
+}
+
+/// The demo's plant file (ehvs demo, master seed 1): the nominal model and
+/// 10 candidates, candidate 3 equal to the nominal one.
+const DEMO_PLANT: &str = "[plant]
+num = [20.78546990492194, 10.61009678269729]
+den = [1.0, 21.94562971036534, 10.691542840311003]
+[[candidates]]
+num = [20.7730158738471, 9.105238457244598]
+den = [1.0, 21.899978670194024, 9.172425275187711]
+objective = 11.288618270010861
+[[candidates]]
+num = [20.879612591548376, 8.826707869179112]
+den = [1.0, 21.978467055783035, 8.888538984666516]
+objective = 10.679913144402109
+[[candidates]]
+num = [20.907439551550144, 15.945366044323144]
+den = [1.0, 22.46541631241653, 16.086768736686487]
+objective = 10.816265435990248
+[[candidates]]
+num = [20.78546990492194, 10.61009678269729]
+den = [1.0, 21.94562971036534, 10.691542840311003]
+objective = 11.02602058085434
+[[candidates]]
+num = [20.692965704246255, 11.502067479192]
+den = [1.0, 21.952419008183018, 11.601457184567241]
+objective = 9.906714182739146
+[[candidates]]
+num = [20.704415813615277, 12.095572008048798]
+den = [1.0, 21.941683979627367, 12.178949211501216]
+objective = 10.880797145510956
+[[candidates]]
+num = [20.89437174555856, 12.513044386146305]
+den = [1.0, 22.273112977523002, 12.618836700087387]
+objective = 10.615978286583955
+[[candidates]]
+num = [20.948121115118784, 22.368783191445026]
+den = [1.0, 22.80219475838304, 22.53865288603386]
+objective = 9.956089825633597
+[[candidates]]
+num = [20.72023169242632, 14.873894742666927]
+den = [1.0, 22.132319890527654, 14.999092479077678]
+objective = 10.0941977924019
+[[candidates]]
+num = [20.87921062015753, 14.518908661679006]
+den = [1.0, 22.278977473231947, 14.631474844475978]
+objective = 10.670958399705544
+";
+
+/// Reference: `sampled_refs.rs` case `demo_candidate7_paper_t0p1`
+/// (mpmath): the paper's gains on candidates[7] (model 8) at 0.1 s.
+#[test]
+fn analyze_robust_prints_every_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let plant = dir.path().join("plant.toml");
+    std::fs::write(&plant, DEMO_PLANT).unwrap();
+    let p = plant.to_str().unwrap();
+    let v = json_of(&ehvs(&[
+        "analyze",
+        "--plant",
+        p,
+        "--robust",
+        "--ts",
+        "0.1",
+        "--kp",
+        "0.01153700",
+        "--ki",
+        "3.67703857",
+        "--kd",
+        "0.00000918",
+        "--json",
+    ]));
+    let models = v["models"].as_array().unwrap();
+    assert_eq!(models.len(), 10);
+    let m8 = models.iter().find(|m| m["index"] == 8).unwrap();
+    assert!((num(&m8["sampled"], "ws_s_hinf") - 1.114650905).abs() < 1e-8);
+    for m in models {
+        for k in ["ws_s_hinf", "wt_t_hinf", "max_pole_re"] {
+            assert!(m[k].is_f64(), "{k} in {m}");
+        }
+    }
+    assert_eq!(v["robust"]["feasible"], Value::Bool(false));
+}
+
+/// Issue 14: at 0.1 s the spec is infeasible on the sampled loop (an
+/// independent min-max search: about 1.097); at 0.05 s it is feasible.
+#[test]
+fn design_pid_ts_infeasible_prints_the_min_max_and_the_ways_out() {
+    let out = ehvs(&["design", "pid", "--ts", "0.1", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let v: Value = serde_json::from_slice(&out.stdout).expect("JSON still printed");
+    assert_eq!(v["feasible"], Value::Bool(false));
+    let inf = &v["infeasible"];
+    assert!((num(inf, "gamma_upper_bound") - 1.097).abs() < 1.5e-3);
+    assert!((num(&inf["sample_time"], "ts_s") - 0.05).abs() < 1e-12);
+    assert!(num(&inf["ws_scale"], "factor") < 1.0);
+    let remedies = inf["remedies"].to_string();
+    assert!(remedies.contains("--ts 0.05"), "{remedies}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("specification infeasible"), "{err}");
+    let v = json_of(&ehvs(&["design", "pid", "--ts", "0.05", "--json"]));
+    assert_eq!(v["feasible"], Value::Bool(true));
+    assert!(num(&v["sampled"], "ws_s_upper_bound") <= 1.0);
+    assert!(num(&v, "max_pole_abs") < 1.0);
+}
+
+/// Issue 14: at --cutoff-hz 0.6 the old least-violating gains have 1.447,
+/// while 1.227 is achievable (independent min-max search).
+#[test]
+fn design_pid_infeasible_continuous_gives_min_max_gains() {
+    let out = ehvs(&["design", "pid", "--cutoff-hz", "0.6", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(num(&v["infeasible"], "gamma_upper_bound") <= 1.227);
+}

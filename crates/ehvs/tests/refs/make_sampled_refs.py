@@ -281,6 +281,21 @@ CASES = [
          gains=["0.08", "1.5", "0.004"], ts="0.02", tau_f="0.004",
          integrator="tustin", delay=2, loop_gain="1", cutoff_hz="0.5",
          bounds=["0.8", "0.05", "0.3", "0.05"]),
+    # Issue 14, item 3: the demo's model set (plant.toml of `ehvs demo`,
+    # master seed 1, candidates[7], the worst for the paper's gains at 0.1 s)
+    # with the paper's gains; checked by tests/design_robust.rs.
+    dict(name="demo_candidate7_paper_t0p1", num=["20.948121115118784", "22.368783191445026"],
+         den=["1", "22.80219475838304", "22.53865288603386"],
+         gains=["0.01153700", "3.67703857", "0.00000918"], ts="0.1",
+         tau_f=None, integrator="tustin", delay=0, loop_gain="1",
+         cutoff_hz="1", bounds=["0.6", "0.01", "0.5", "0.01"]),
+    # The min-max gains `ehvs design pid --ts 0.1` reports (seed 1) on the
+    # paper's plant: this recomputes their sampled norms, not their optimality.
+    dict(name="paper_minmax_t0p1", num=["21.620760", "14.488049"],
+         den=["1", "22.163734", "13.738445"],
+         gains=["0.012761899071860037", "3.972571775855982", "1.0049960388303492e-05"],
+         ts="0.1", tau_f=None, integrator="tustin", delay=0, loop_gain="1",
+         cutoff_hz="1", bounds=["0.6", "0.01", "0.5", "0.01"]),
 ]
 
 
