@@ -196,6 +196,11 @@ impl PlantArgs {
         }
     }
 
+    /// The plant file, if the plant comes from one.
+    pub fn file(&self) -> Option<&std::path::Path> {
+        self.plant.as_deref()
+    }
+
     /// The plant, its file's `[[candidates]]` models (none without a
     /// file) and where it came from (`--robust`).
     pub fn load_with_candidates(&self) -> Result<(Tf, Vec<Tf>, String)> {

@@ -103,6 +103,11 @@ fn design_pid_writes_a_pid_file_the_other_commands_read() {
         "{text}"
     );
     let g = ehvs::data::pid_file::read_pid_file(&out).unwrap();
+    let c = ehvs::data::controller_file::read_controller_file(&out).unwrap();
+    assert_eq!(c.gains, g);
+    let cert = c.certificate.expect("the certificate is written");
+    assert_eq!((cert.models, cert.seed), (1, Some(7)));
+    assert!(cert.gamma <= 1.0 - 1e-9);
     let a = json_of(&ehvs(&[
         "analyze",
         "--pid",

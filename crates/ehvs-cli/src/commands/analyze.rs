@@ -11,8 +11,8 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use ehvs::core::pid::PidGains;
-use ehvs::data::pid_file::read_pid_file;
+use ehvs::core::pid::{Integrator, PidGains};
+use ehvs::data::controller_file::read_controller_file;
 use ehvs::design::analysis::{SampledDataCheck, analyze, sampled_data_check_spec};
 use ehvs::design::closed_loop::{PAPER_PLANT_DEN, PAPER_PLANT_NUM};
 use ehvs::design::robust::{ModelSet, RobustCertificate, certify};
@@ -32,6 +32,10 @@ use crate::view::analysis::{
 /// What the discrete check runs, in words (also in the JSON).
 const DISCRETISATION: &str = "plant: zero-order hold (exact for the held actuator command); PID: ehvs-core discrete PID, integral by Tustin, derivative by backward Euler through k_d s/(tau_f s + 1)";
 
+/// The sample time of the check when neither `--ts` nor the controller
+/// file gives one, s (the paper's rig).
+const DEFAULT_TS_S: f64 = 0.1;
+
 /// Arguments of `ehvs analyze`.
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("gains").required(true).args(["kp", "pid"])))]
@@ -48,15 +52,14 @@ pub struct AnalyzeArgs {
     /// Derivative gain kd, s. The paper prints 0.00000918.
     #[arg(long, allow_negative_numbers = true, value_parser = number, requires = "kp")]
     kd: Option<f64>,
-    /// Read the gains from a pid.toml ([pid] kp/ki/kd) instead.
+    /// Read the gains from a controller.toml or pid.toml instead (its ts_s and tau_f_s are the defaults of --ts and --tau-f).
     #[arg(long, value_name = "FILE")]
     pid: Option<PathBuf>,
     #[command(flatten)]
     weights: WeightArgs,
-    /// Sample time of the discrete controller for the sampled-data check, s.
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, default_value_t = 0.1,
-          value_parser = positive)]
-    ts: f64,
+    /// Sample time of the discrete controller for the sampled-data check, s [default: the controller file's, else 0.1].
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive)]
+    ts: Option<f64>,
     /// Derivative filter time constant of the discrete PID, s. Default: ts/10.
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = number)]
     tau_f: Option<f64>,
@@ -180,11 +183,24 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
     let (plant, candidates, from) = a.plant.load_with_candidates()?;
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
-    let gains = match (&a.pid, a.kp, a.ki, a.kd) {
-        (Some(path), ..) => read_pid_file(path)?,
+    let controller = match &a.pid {
+        Some(path) => Some(read_controller_file(path)?),
+        None => None,
+    };
+    let gains = match (&controller, a.kp, a.ki, a.kd) {
+        (Some(c), ..) => c.gains,
         (None, Some(kp), Some(ki), Some(kd)) => PidGains { kp, ki, kd },
         _ => bail!("give --kp, --ki and --kd, or --pid FILE"),
     };
+    let ts =
+        a.ts.or_else(|| controller.as_ref().and_then(|c| c.ts_s))
+            .unwrap_or(DEFAULT_TS_S);
+    let tau_f = a
+        .tau_f
+        .or_else(|| controller.as_ref().and_then(|c| c.tau_f_s));
+    let integrator = controller
+        .as_ref()
+        .map_or(Integrator::Tustin, |c| c.integrator);
     let an = analyze(&plant, &gains, &w, margin)?;
     if a.delay_samples > MAX_DELAY_SAMPLES {
         bail!(
@@ -193,9 +209,10 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         );
     }
     let spec = SampledSpec {
-        tau_f_s: a.tau_f,
+        tau_f_s: tau_f,
         delay_samples: a.delay_samples,
-        ..SampledSpec::new(a.ts)
+        integrator,
+        ..SampledSpec::new(ts)
     };
     let sd = sampled_data_check_spec(&plant, &gains, spec, &an)?;
     let sc = sampled_check(&plant, &gains, &w, spec, margin)?;
@@ -256,7 +273,7 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
             out,
             "Model set: the nominal plant and the plant file's candidates ({} models), continuous and sampled at T = {} s",
             c.models.len(),
-            sig(a.ts, 6)
+            sig(ts, 6)
         );
         print_models(out, c);
         print_active(out, c);

@@ -23,9 +23,10 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
-use ehvs::core::pid::PidGains;
+use ehvs::core::pid::{Integrator, PidGains};
+use ehvs::core::structure::StructureKind;
+use ehvs::data::controller_file::read_controller_file;
 use ehvs::data::inverse_file::read_inverse_file;
-use ehvs::data::pid_file::read_pid_file;
 use ehvs::rig::{DisturbanceSpec, default_inverse};
 use ehvs::sim::{
     ControllerSpec, Metrics, MetricsConfig, RunSetup, ScenarioKind, ScenarioOverrides,
@@ -46,20 +47,21 @@ const RECOVERY_BAND: f64 = 0.02;
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// Controller structure: ff (feedforward only), fb (PID only), cascade
-    /// (Figure 14a) or parallel (Figure 14b).
-    #[arg(long, value_name = "KIND", default_value = "parallel")]
-    structure: String,
+    /// (Figure 14a) or parallel (Figure 14b) [default: the controller file's, else parallel].
+    #[arg(long, value_name = "KIND")]
+    structure: Option<String>,
     #[command(flatten)]
     rig: RigArgs,
     /// Inverse model (inverse.toml); default: the built-in rig's own.
     #[arg(long, value_name = "FILE")]
     inverse: Option<PathBuf>,
-    /// PID gains (pid.toml); default: the paper's (0.01153700, 3.67703857, 0.00000918).
+    /// PID gains and settings (controller.toml or pid.toml; its ts_s, integrator, structure and k_v are the defaults of the flags); default: the paper's gains (0.01153700, 3.67703857, 0.00000918).
     #[arg(long, value_name = "FILE")]
     pid: Option<PathBuf>,
     /// Discretisation of the PID's integral: tustin (trapezoid, as LabVIEW's PID VIs), backward-euler, forward-euler (Simulink's default).
-    #[arg(long, value_enum, default_value_t = IntegratorArg::Tustin)]
-    integrator: IntegratorArg,
+    /// [default: the controller file's, else tustin]
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
     /// PID output scaling k_v of the fb and parallel structures, V per L/min;
     /// default: the inverse model's mean slope over 40–60 % of the reference range.
     #[arg(long, value_name = "V_PER_LPM", allow_negative_numbers = true, value_parser = positive)]
@@ -113,11 +115,22 @@ struct SimulateJson<'a> {
 /// # Errors
 /// Any bad file, flag value or run, as one line.
 pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
-    let structure = structure(&args.structure)?;
+    let controller = match &args.pid {
+        Some(path) => Some(read_controller_file(path)?),
+        None => None,
+    };
+    let file_structure = controller.as_ref().and_then(|c| c.structure);
+    let structure = match &args.structure {
+        Some(s) => structure(s)?,
+        None => file_structure.map_or(StructureKind::Parallel, |s| s.kind),
+    };
     let seed = args.rig.seed();
     let overrides = ScenarioOverrides {
         reference: args.reference.reference.clone(),
-        ts_s: args.reference.ts,
+        ts_s: args
+            .reference
+            .ts
+            .or_else(|| controller.as_ref().and_then(|c| c.ts_s)),
         duration_s: args.reference.duration,
         noise_std_lpm: args.noise_std,
         input_disturbance: args.disturbance,
@@ -135,16 +148,21 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
         Some(path) => read_inverse_file(path)?,
         None => default_inverse(),
     };
-    let gains = match &args.pid {
-        Some(path) => read_pid_file(path)?,
-        None => PidGains::PAPER,
+    let gains = controller.as_ref().map_or(PidGains::PAPER, |c| c.gains);
+    let integrator = match args.integrator {
+        Some(i) => i.into(),
+        None => controller
+            .as_ref()
+            .map_or(Integrator::Tustin, |c| c.integrator),
     };
     let spec = ControllerSpec {
         structure,
         inverse,
         gains,
-        integrator: args.integrator.into(),
-        kv_v_per_lpm: args.kv,
+        integrator,
+        kv_v_per_lpm: args
+            .kv
+            .or_else(|| file_structure.and_then(|s| s.kv_v_per_lpm)),
     };
     let result = run_reference(&y_d, &rig, &spec, seed, &MetricsConfig::default())?;
     if let Some(path) = &args.out {

@@ -4,6 +4,7 @@
 //! one [`Artefact`](toml::Artefact) trait ([`toml`]).
 
 pub mod atomic;
+pub mod controller_file;
 pub mod csv;
 pub mod inverse_file;
 pub mod pid_file;

@@ -8,8 +8,9 @@
 //! kd = 9.18e-6    # s
 //! ```
 //!
-//! Rules: exactly the table `[pid]` with the keys `kp`, `ki`, `kd` (unknown
-//! keys are rejected), each a finite number. Comments are free; the writer
+//! Rules: the table `[pid]` with the keys `kp`, `ki`, `kd`, each a finite
+//! number; a `controller.toml` ([`super::controller_file`]) reads too, as
+//! its gains; unknown keys are rejected. Comments are free; the writer
 //! puts the provenance of the gains (norms, seed) in comment lines above the
 //! table. Errors are one [`ArtefactError`] line naming file, line and field.
 //!
@@ -20,24 +21,10 @@
 use std::path::Path;
 
 use ehvs_core::pid::PidGains;
-use serde::{Deserialize, Serialize};
-use toml::Spanned;
+use serde::Serialize;
 
-use super::toml::{Artefact, ArtefactError, parse_error};
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawFile {
-    pid: RawPid,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPid {
-    kp: Spanned<f64>,
-    ki: Spanned<f64>,
-    kd: Spanned<f64>,
-}
+use super::controller_file::ControllerFile;
+use super::toml::{Artefact, ArtefactError};
 
 #[derive(Serialize)]
 struct OutFile {
@@ -55,29 +42,11 @@ struct OutPid {
 impl Artefact for PidGains {
     const TABLE: &'static str = "pid";
 
+    /// Any controller file reads as its gains (a `pid.toml` is a
+    /// `controller.toml` with the defaults, see
+    /// [`super::controller_file`]).
     fn parse(file: &str, text: &str) -> Result<Self, ArtefactError> {
-        let raw: RawFile = toml::from_str(text).map_err(|e| parse_error(file, text, &e))?;
-        for (key, v) in [
-            ("kp", &raw.pid.kp),
-            ("ki", &raw.pid.ki),
-            ("kd", &raw.pid.kd),
-        ] {
-            let x = *v.get_ref();
-            if !x.is_finite() {
-                return Err(ArtefactError::invalid(
-                    file,
-                    text,
-                    Some(v.span().start),
-                    format!("pid.{key}"),
-                    format!("{x} is not a finite number"),
-                ));
-            }
-        }
-        Ok(PidGains {
-            kp: *raw.pid.kp.get_ref(),
-            ki: *raw.pid.ki.get_ref(),
-            kd: *raw.pid.kd.get_ref(),
-        })
+        ControllerFile::parse(file, text).map(|c| c.gains)
     }
 
     fn check_writable(&self, file: &str) -> Result<(), ArtefactError> {

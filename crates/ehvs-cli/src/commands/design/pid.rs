@@ -13,11 +13,17 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use ehvs::data::pid_file::write_pid_file;
+use ehvs::data::controller_file::{
+    Certificate, CertifiedModel, ControllerFile, write_controller_file,
+};
 use ehvs::design::analysis::{LoopAnalysis, analyze};
+use ehvs::design::check::NormAt;
 use ehvs::design::gain_bounds::GainBounds;
 use ehvs::design::infeasible::{Infeasibility, diagnose};
-use ehvs::design::robust::{Goal, ModelSet, RobustOptions, RobustResult, tune_robust};
+use ehvs::design::robust::{
+    Goal, ModelCertificate, ModelSet, RobustCertificate, RobustOptions, RobustResult, certify,
+    tune_robust,
+};
 use ehvs::design::sampled::{MAX_DELAY_SAMPLES, SampledSpec};
 use ehvs::design::tuning::{TuningOptions, TuningResult, tune_pid};
 use ehvs::design::weights::Weights;
@@ -58,7 +64,7 @@ pub struct PidArgs {
     /// Constrain every model of the plant file (the nominal one and each [[candidates]] entry); the objective is the worst-case decay rate.
     #[arg(long)]
     robust: bool,
-    /// Write the tuned gains to this TOML file ([pid] kp/ki/kd); only if they are certified feasible.
+    /// Write the controller file (controller.toml: [pid] gains, ts_s, tau_f_s, integrator, anti-windup; [certificate] plant, weights, certified norms, seed); only if certified feasible.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
     /// Print JSON instead of text.
@@ -354,12 +360,74 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
                 r.seed
             ),
         ];
-        write_pid_file(path, &r.gains, &comment)?;
+        let cert = certify(&ModelSet::nominal(plant.clone()), &r.gains, &w, margin)?;
+        write_controller_file(path, &controller_file(a, &cert, None, &w, margin), &comment)?;
         if !a.json {
             outln!(out, "wrote {}", path.display());
         }
     }
     Ok(())
+}
+
+/// The controller file of a certified design: the discrete PID as it
+/// runs (with `--ts`: its sample time, `τ_f`, Tustin integral, clamping
+/// anti-windup, no output limits of its own) and the certificate.
+fn controller_file(
+    a: &PidArgs,
+    c: &RobustCertificate,
+    spec: Option<SampledSpec>,
+    w: &Weights,
+    margin: f64,
+) -> ControllerFile {
+    let b = w.bounds();
+    let nominal = &c.models[0];
+    let value = |n: Option<NormAt>| n.map_or(f64::INFINITY, |n| n.value);
+    let sampled = |m: &ModelCertificate| {
+        (
+            m.sampled.as_ref().map(|s| s.ws_s_hinf()),
+            m.sampled.as_ref().map(|s| s.wt_t_hinf()),
+        )
+    };
+    let (sw, st) = sampled(nominal);
+    ControllerFile {
+        ts_s: spec.map(|s| s.ts_s),
+        tau_f_s: spec.and_then(|s| s.tau_f_s),
+        certificate: Some(Certificate {
+            plant_file: a.plant.file().map(|p| p.display().to_string()),
+            model_index: nominal.index,
+            models: c.models.len(),
+            cutoff_hz: w.cutoff_hz(),
+            m1: b.m1,
+            n1: b.n1,
+            m2: b.m2,
+            n2: b.n2,
+            margin,
+            seed: Some(a.seed),
+            ws_s_hinf: value(nominal.continuous.ws_s),
+            wt_t_hinf: value(nominal.continuous.wt_t),
+            sampled_ws_s_hinf: sw,
+            sampled_wt_t_hinf: st,
+            gamma: c.gamma_upper_bound,
+            per_model: if c.models.len() > 1 {
+                c.models
+                    .iter()
+                    .map(|m| {
+                        let (sw, st) = sampled(m);
+                        CertifiedModel {
+                            index: m.index,
+                            ws_s_hinf: value(m.continuous.ws_s),
+                            wt_t_hinf: value(m.continuous.wt_t),
+                            sampled_ws_s_hinf: sw,
+                            sampled_wt_t_hinf: st,
+                        }
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
+        }),
+        ..ControllerFile::from_gains(c.gains)
+    }
 }
 
 fn weights_comment(w: &Weights) -> String {
@@ -475,7 +543,7 @@ fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
                 r.seed
             ),
         ];
-        write_pid_file(path, &r.gains, &comment)?;
+        write_controller_file(path, &controller_file(a, c, spec, &w, margin), &comment)?;
         if !a.json {
             outln!(out, "wrote {}", path.display());
         }
