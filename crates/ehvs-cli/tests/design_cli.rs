@@ -222,6 +222,8 @@ fn design_cutoff_json_and_text() {
     assert_eq!(v["spectrum"]["freq_hz"].as_array().unwrap().len(), 151);
     let t = ehvs(&["design", "cutoff", "--data", f.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&t.stdout).contains("= 1 Hz"));
+    assert!(String::from_utf8_lossy(&t.stdout).contains("next: ehvs design pid --cutoff-hz 1"));
+    assert_eq!(v["next"], "ehvs design pid --cutoff-hz 1");
 }
 
 #[test]
@@ -478,4 +480,28 @@ fn design_pid_infeasible_continuous_gives_min_max_gains() {
     assert_eq!(out.status.code(), Some(2));
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(num(&v["infeasible"], "gamma_upper_bound") <= 1.227);
+}
+
+/// Issue 14, item 7: the scan marks 1 Hz (the paper's cutoff, feasible:
+/// the paper's design) feasible and 0.6 Hz's neighbour 0.631 Hz not (the
+/// issue's independent search: 1.227 at 0.6 Hz); an infeasible design pid
+/// names the nearest feasible cutoff.
+#[test]
+fn design_cutoff_scan_marks_the_feasible_window() {
+    let v = json_of(&ehvs(&["design", "cutoff", "--scan", "--json"]));
+    let scan = v["scan"].as_array().unwrap();
+    let at = |f: f64| {
+        scan.iter()
+            .find(|p| (num(p, "cutoff_hz") - f).abs() < 1e-3)
+            .unwrap()
+    };
+    assert_eq!(at(1.0)["feasible"], Value::Bool(true));
+    assert_eq!(at(0.631)["feasible"], Value::Bool(false));
+    assert!(num(at(0.631), "gamma_upper_bound") > 1.0);
+    let w = v["feasible_window_hz"].as_array().unwrap();
+    assert!(w[0].as_f64().unwrap() <= 1.0 && w[1].as_f64().unwrap() >= 1.0);
+    assert!(v["next"].as_str().unwrap().contains("--cutoff-hz 1"));
+    let out = ehvs(&["design", "pid", "--cutoff-hz", "0.6", "--json"]);
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((num(&v["infeasible"], "nearest_feasible_cutoff_hz") - 1.0).abs() < 1e-12);
 }

@@ -5,6 +5,8 @@
 //!   compensation error `e = r − y` (rustfft; Figure 12's data);
 //! - [`cutoff`]: the deterministic rule that picks the cutoff ωc of the
 //!   weighting functions from that spectrum;
+//! - [`cutoff_scan`]: the min-max γ* at candidate cutoffs, the feasible
+//!   window, the nearest feasible cutoff;
 //! - [`weights`]: the weighting functions `W_S` (19) and `W_T` (20);
 //! - [`closed_loop`]: the loop polynomials `c(s)`, `S`, `T`;
 //! - [`check`]: poles and certified H∞ norms of one design;
@@ -33,6 +35,7 @@ pub mod analysis;
 pub mod check;
 pub mod closed_loop;
 pub mod cutoff;
+pub mod cutoff_scan;
 pub mod gain_bounds;
 pub mod infeasible;
 pub mod problem;

@@ -13,15 +13,35 @@ use ehvs::design::cutoff::{
 use ehvs::design::spectrum::{AmplitudeSpectrum, amplitude_spectrum};
 use serde::Serialize;
 
-use crate::args::number;
+use crate::args::{PlantArgs, number, positive};
+use crate::format::sig;
 use crate::output::{Layout, Out, outln};
+use ehvs::design::cutoff_scan::{
+    CutoffPoint, default_candidates, feasible_window, harmonic_gaps_hz, nearest_feasible,
+    scan_cutoffs,
+};
+use ehvs::design::robust::{ModelSet, RobustOptions};
+use ehvs::design::sampled::SampledSpec;
+use ehvs::design::weights::WeightBounds;
 
 /// Arguments of `ehvs design cutoff`.
 #[derive(Debug, Args)]
 pub struct CutoffArgs {
     /// Measurement CSV with columns t and e (the compensation error), or t, r and y (e = r - y).
-    #[arg(long, value_name = "FILE")]
-    data: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "scan")]
+    data: Option<PathBuf>,
+    /// List, for candidate cutoffs (a 0.1-10 Hz log grid and, with --data, each gap between harmonics), the smallest achievable worst norm gamma* and the feasible window.
+    #[arg(long)]
+    scan: bool,
+    #[command(flatten)]
+    plant: PlantArgs,
+    /// With --scan: constrain every model of the plant file.
+    #[arg(long, requires = "scan")]
+    robust: bool,
+    /// With --scan: the constraints hold on the sampled loop at this sample time too, s.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = positive,
+          requires = "scan")]
+    ts: Option<f64>,
     /// Share of the harmonic power the dominant harmonics must hold.
     #[arg(long, value_name = "P", default_value_t = DEFAULT_POWER_SHARE,
           allow_negative_numbers = true, value_parser = number)]
@@ -88,6 +108,7 @@ struct CutoffJson<'a> {
     window_bins: usize,
     harmonics: &'a [Harmonic],
     spectrum: SpectrumJson<'a>,
+    next: &'a str,
 }
 
 /// The spectrum with its bin spacing.
@@ -98,14 +119,117 @@ struct SpectrumJson<'a> {
     df_hz: f64,
 }
 
-/// Runs `ehvs design cutoff`.
-pub fn run(a: &CutoffArgs, out: &mut Out) -> Result<()> {
+/// `--plant FILE` for a suggested command, if a file was given.
+fn plant_flag(a: &CutoffArgs) -> String {
+    a.plant
+        .file()
+        .map_or(String::new(), |p| format!(" --plant {}", p.display()))
+}
+
+/// The JSON of `design cutoff --scan`.
+#[derive(Debug, Serialize)]
+struct ScanJson<'a> {
+    scan: &'a [CutoffPoint],
+    feasible_window_hz: Option<(f64, f64)>,
+    rule_cutoff_hz: Option<f64>,
+    next: Option<String>,
+    seed: u64,
+}
+
+fn run_scan(a: &CutoffArgs, out: &mut Out) -> Result<()> {
+    let (plant, candidates, from) = a.plant.load_with_candidates()?;
+    let set = if a.robust {
+        ModelSet::with_candidates(plant, &candidates)
+    } else {
+        ModelSet::nominal(plant)
+    }
+    .with_sampled(a.ts.map(SampledSpec::new));
+    let (gaps, rule) = match &a.data {
+        Some(path) => {
+            let c = choice(a, path)?.0;
+            (harmonic_gaps_hz(&c.harmonics), Some(c.cutoff_hz))
+        }
+        None => (Vec::new(), None),
+    };
+    let opts = RobustOptions::default();
+    let points = scan_cutoffs(
+        &set,
+        WeightBounds::PAPER,
+        &default_candidates(),
+        &gaps,
+        &opts,
+    )?;
+    let window = feasible_window(&points);
+    let target = rule.unwrap_or(1.0);
+    let next = nearest_feasible(&points, target).map(|p| {
+        format!(
+            "ehvs design pid{}{}{} --cutoff-hz {}",
+            plant_flag(a),
+            if a.robust { " --robust" } else { "" },
+            a.ts.map_or(String::new(), |t| format!(" --ts {t}")),
+            sig(p.cutoff_hz, 4)
+        )
+    });
+    if a.json {
+        return out.json(
+            &ScanJson {
+                scan: &points,
+                feasible_window_hz: window,
+                rule_cutoff_hz: rule,
+                next,
+                seed: opts.seed,
+            },
+            Layout::Pretty,
+        );
+    }
+    outln!(
+        out,
+        "Cutoff scan: the smallest worst norm gamma* (min-max gains, certified) at each candidate cutoff; plant {from}, {} model(s){}, M1 = 0.6, N1 = 0.01, M2 = 0.5, N2 = 0.01, seed {}",
+        set.models.len(),
+        a.ts.map_or(String::new(), |t| format!(", sampled at T = {t} s")),
+        opts.seed
+    );
+    outln!(out, "  {:>10}  {:>16}  {}", "fc (Hz)", "gamma*", "");
+    for p in &points {
+        outln!(
+            out,
+            "  {:>10.4}  {:>16.10}  {}{}",
+            p.cutoff_hz,
+            p.gamma_upper_bound,
+            if p.feasible { "feasible" } else { "-" },
+            if p.harmonic_gap {
+                "  (gap between harmonics)"
+            } else {
+                ""
+            }
+        );
+    }
+    match window {
+        Some((lo, hi)) => outln!(
+            out,
+            "  feasible window: {} Hz to {} Hz (of the cutoffs scanned)",
+            sig(lo, 4),
+            sig(hi, 4)
+        ),
+        None => outln!(out, "  no cutoff scanned is feasible with these bounds"),
+    }
+    if let Some(n) = &next {
+        outln!(out, "  next: {n}");
+    }
+    Ok(())
+}
+
+/// The spectrum and the rule's cutoff of `path`.
+fn choice(
+    a: &CutoffArgs,
+    path: &Path,
+) -> Result<(CutoffChoice, AmplitudeSpectrum, &'static str, &'static str)> {
     let ErrorSignal {
         e,
         ts_s: ts,
         r,
         source,
-    } = error_signal(&a.data)?;
+    } = error_signal(path)?;
     let spectrum = amplitude_spectrum(&e, ts)?;
     let (f0, f0_from) = match (a.fundamental_hz, &r) {
         (Some(f), _) => (Some(f), "--fundamental-hz"),
@@ -116,7 +240,23 @@ pub fn run(a: &CutoffArgs, out: &mut Out) -> Result<()> {
         power_share: a.share,
         fundamental_hz: f0,
     };
-    let c = select_cutoff(&spectrum, &rule)?;
+    Ok((select_cutoff(&spectrum, &rule)?, spectrum, source, f0_from))
+}
+
+/// Runs `ehvs design cutoff`.
+pub fn run(a: &CutoffArgs, out: &mut Out) -> Result<()> {
+    if a.scan {
+        return run_scan(a, out);
+    }
+    let Some(data) = &a.data else {
+        bail!("--data: needed without --scan");
+    };
+    let (c, spectrum, source, f0_from) = choice(a, data)?;
+    let next = format!(
+        "ehvs design pid{} --cutoff-hz {}",
+        plant_flag(a),
+        c.cutoff_hz
+    );
     if a.json {
         let doc = CutoffJson {
             cutoff_hz: c.cutoff_hz,
@@ -134,10 +274,12 @@ pub fn run(a: &CutoffArgs, out: &mut Out) -> Result<()> {
                 spectrum: &spectrum,
                 df_hz: spectrum.df_hz(),
             },
+            next: &next,
         };
         out.json(&doc, Layout::Pretty)
     } else {
-        print_cutoff(out, &a.data, &c, &spectrum, source, f0_from);
+        print_cutoff(out, data, &c, &spectrum, source, f0_from);
+        outln!(out, "  next: {next}");
         Ok(())
     }
 }

@@ -18,6 +18,7 @@ use ehvs::data::controller_file::{
 };
 use ehvs::design::analysis::{LoopAnalysis, analyze};
 use ehvs::design::check::NormAt;
+use ehvs::design::cutoff_scan::{CutoffPoint, default_candidates, nearest_feasible, scan_cutoffs};
 use ehvs::design::gain_bounds::GainBounds;
 use ehvs::design::infeasible::{Infeasibility, diagnose};
 use ehvs::design::robust::{
@@ -136,6 +137,7 @@ struct InfeasibleJson {
     active: Vec<ActiveJson>,
     ws_scale: Option<WsScaleJson>,
     sample_time: Option<SampleTimeJson>,
+    nearest_feasible_cutoff_hz: Option<f64>,
     remedies: Vec<String>,
 }
 
@@ -163,8 +165,18 @@ struct TrialJson {
 }
 
 /// The ways out, in words, each with the command to run next.
-fn remedies(d: &Infeasibility, w: &Weights, limit: f64, next: &str) -> Vec<String> {
+fn remedies(d: &Diagnosis, w: &Weights, limit: f64, next: &str) -> Vec<String> {
     let mut r = Vec::new();
+    match d.nearest_cutoff {
+        Some(p) => r.push(format!(
+            "another cutoff: the nearest feasible one scanned is {} Hz (min-max gamma* = {}); next: ehvs design pid{next} --cutoff-hz {} (and this command's other flags)",
+            sig(p.cutoff_hz, 4),
+            sig(p.gamma_upper_bound, 10),
+            sig(p.cutoff_hz, 4)
+        )),
+        None => r.push("no cutoff of the 0.1-10 Hz scan is feasible with these bounds".to_owned()),
+    }
+    let d = &d.diag;
     if let Some(t) = &d.sample_time {
         match t.ts_s {
             Some(ts) => r.push(format!(
@@ -205,7 +217,8 @@ fn remedies(d: &Infeasibility, w: &Weights, limit: f64, next: &str) -> Vec<Strin
     r
 }
 
-fn infeasible_json(d: &Infeasibility, w: &Weights, limit: f64, next: &str) -> InfeasibleJson {
+fn infeasible_json(dd: &Diagnosis, w: &Weights, limit: f64, next: &str) -> InfeasibleJson {
+    let d = &dd.diag;
     let c = &d.min_max.certificate;
     InfeasibleJson {
         gamma: c.gamma,
@@ -235,11 +248,28 @@ fn infeasible_json(d: &Infeasibility, w: &Weights, limit: f64, next: &str) -> In
                 })
                 .collect(),
         }),
-        remedies: remedies(d, w, limit, next),
+        nearest_feasible_cutoff_hz: dd.nearest_cutoff.map(|p| p.cutoff_hz),
+        remedies: remedies(dd, w, limit, next),
     }
 }
 
-fn print_infeasible(out: &mut Out, d: &Infeasibility, w: &Weights, limit: f64, next: &str) {
+/// The diagnosis and the nearest feasible cutoff of a 0.1-10 Hz scan.
+struct Diagnosis {
+    diag: Infeasibility,
+    nearest_cutoff: Option<CutoffPoint>,
+}
+
+fn diagnosis(set: &ModelSet, w: &Weights, opts: &RobustOptions) -> Result<Diagnosis> {
+    let diag = diagnose(set, w, opts)?;
+    let points = scan_cutoffs(set, w.bounds(), &default_candidates(), &[], opts)?;
+    Ok(Diagnosis {
+        diag,
+        nearest_cutoff: nearest_feasible(&points, w.cutoff_hz()),
+    })
+}
+
+fn print_infeasible(out: &mut Out, dd: &Diagnosis, w: &Weights, limit: f64, next: &str) {
+    let d = &dd.diag;
     let c = &d.min_max.certificate;
     let g = d.min_max.gains;
     outln!(out);
@@ -263,7 +293,7 @@ fn print_infeasible(out: &mut Out, d: &Infeasibility, w: &Weights, limit: f64, n
     );
     print_active(out, c);
     outln!(out, "  ways out:");
-    for r in remedies(d, w, limit, next) {
+    for r in remedies(dd, w, limit, next) {
         outln!(out, "    - {r}");
     }
 }
@@ -303,7 +333,7 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
             margin,
             ..RobustOptions::default()
         };
-        Some(diagnose(&ModelSet::nominal(plant.clone()), &w, &ro)?)
+        Some(diagnosis(&ModelSet::nominal(plant.clone()), &w, &ro)?)
     };
     let next = next_flags(a);
     if a.json {
@@ -338,7 +368,7 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         bail!(
             "specification infeasible: no stable gains found with both norms <= {}; min-max gamma* = {} (ways out shown{})",
             1.0 - margin,
-            sig(d.min_max.certificate.gamma_upper_bound, 10),
+            sig(d.diag.min_max.certificate.gamma_upper_bound, 10),
             if a.out.is_some() {
                 "; nothing written"
             } else {
@@ -476,7 +506,7 @@ fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
     let diag = if r.feasible {
         None
     } else {
-        Some(diagnose(&set, &w, &opts)?)
+        Some(diagnosis(&set, &w, &opts)?)
     };
     let next = next_flags(a);
     let c = &r.certificate;
@@ -519,7 +549,7 @@ fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
         bail!(
             "specification infeasible on {}: min-max gamma* = {} (ways out shown{})",
             set_words(&set),
-            sig(d.min_max.certificate.gamma_upper_bound, 10),
+            sig(d.diag.min_max.certificate.gamma_upper_bound, 10),
             if a.out.is_some() {
                 "; nothing written"
             } else {
