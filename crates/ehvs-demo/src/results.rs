@@ -17,6 +17,7 @@ use super::section2::PaperPresetCheck;
 use super::{Budget, DemoRun, StageSeeds};
 use ehvs::design::check::{DesignCheck, NormAt};
 use ehvs::design::cutoff::Harmonic;
+use ehvs::design::sampled::SampledCheck;
 use ehvs::design::tuning::TuningResult;
 use ehvs::design::weights::Weights;
 use ehvs::optim::StopReason;
@@ -418,6 +419,49 @@ pub struct PaperCaseOut {
     pub paper_gains: CheckOut,
     /// (23)–(25) on P_n.
     pub tuned: TuningOut,
+    /// The printed X_PID on the sampled loop at 0.1 s (issue 14).
+    pub paper_gains_sampled: SampledOut,
+    /// The tuned gains on the sampled loop at 0.1 s.
+    pub tuned_sampled: SampledOut,
+}
+
+/// Constraints (24)–(25) certified on the sampled loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct SampledOut {
+    /// Sample time, s.
+    pub ts_s: f64,
+    /// ‖W_S S_d‖ (certified lower bound; `None`: not stable).
+    pub ws_s_hinf: Option<f64>,
+    /// Its certified upper bound.
+    pub ws_s_upper_bound: Option<f64>,
+    /// Its peak, rad/s.
+    pub ws_s_peak_rad_s: Option<f64>,
+    /// ‖W_T T_d‖.
+    pub wt_t_hinf: Option<f64>,
+    /// Its certified upper bound.
+    pub wt_t_upper_bound: Option<f64>,
+    /// `|z|max`.
+    pub max_pole_abs: f64,
+    /// `ln|z|max / T`, 1/s.
+    pub max_pole_ln_over_ts: f64,
+    /// Certified stable, both upper bounds `<= 1 − margin`.
+    pub feasible: bool,
+}
+
+impl From<&SampledCheck> for SampledOut {
+    fn from(c: &SampledCheck) -> Self {
+        Self {
+            ts_s: c.spec.ts_s,
+            ws_s_hinf: c.ws_s.map(|n| n.value),
+            ws_s_upper_bound: c.ws_s.map(|n| n.upper_bound),
+            ws_s_peak_rad_s: c.ws_s_peak_rad_s(),
+            wt_t_hinf: c.wt_t.map(|n| n.value),
+            wt_t_upper_bound: c.wt_t.map(|n| n.upper_bound),
+            max_pole_abs: c.stability.max_pole_abs,
+            max_pole_ln_over_ts: c.stability.max_pole_ln_over_ts,
+            feasible: c.feasible,
+        }
+    }
 }
 
 /// Section 5 numbers.
@@ -631,6 +675,8 @@ impl<'a> Results<'a> {
                     weights: WeightsOut::from(&run.paper_case.weights),
                     paper_gains: CheckOut::from(&run.paper_case.paper_gains),
                     tuned: TuningOut::from(&run.paper_case.tuning),
+                    paper_gains_sampled: SampledOut::from(&run.paper_case.paper_gains_sampled),
+                    tuned_sampled: SampledOut::from(&run.paper_case.tuning_sampled),
                 },
             },
             section5: Section5Out {

@@ -15,6 +15,7 @@ use ehvs::design::DesignError;
 use ehvs::design::check::{DEFAULT_MARGIN, DesignCheck, check_design};
 use ehvs::design::closed_loop::{complementary_sensitivity, sensitivity};
 use ehvs::design::cutoff::{CutoffChoice, CutoffRule, select_cutoff, simplest_in};
+use ehvs::design::sampled::{SampledCheck, SampledSpec, sampled_check};
 use ehvs::design::spectrum::{AmplitudeSpectrum, amplitude_spectrum};
 use ehvs::design::tuning::{TuningOptions, TuningResult, tune_pid};
 use ehvs::design::weights::{WeightBounds, Weights};
@@ -255,7 +256,16 @@ pub struct PaperCase {
     pub paper_gains: DesignCheck,
     /// (23)–(25) solved on P_n.
     pub tuning: TuningResult,
+    /// The paper's gains on the sampled loop that runs at
+    /// [`SAMPLED_TS_S`] (issue 14: (24) is violated, ‖W_S S_d‖ ≈ 1.105).
+    pub paper_gains_sampled: SampledCheck,
+    /// The tuned gains on the sampled loop at [`SAMPLED_TS_S`].
+    pub tuning_sampled: SampledCheck,
 }
+
+/// The sample time the paper's rig and the demo's runs use, s: the loop
+/// (24)–(25) are checked on ([`ehvs::design::sampled`]).
+pub const SAMPLED_TS_S: f64 = 0.1;
 
 /// P_n(s) of eq. (13).
 #[must_use]
@@ -277,10 +287,17 @@ pub fn paper_case(seeds: &StageSeeds) -> Result<PaperCase, DemoError> {
     let paper_gains =
         check_design(&plant, &PidGains::PAPER, &weights, DEFAULT_MARGIN).in_stage(STAGE)?;
     let tuning = tune_pid(&plant, &weights, &options(seeds.pid_tuning_paper)).in_stage(STAGE)?;
+    let spec = SampledSpec::new(SAMPLED_TS_S);
+    let paper_gains_sampled =
+        sampled_check(&plant, &PidGains::PAPER, &weights, spec, DEFAULT_MARGIN).in_stage(STAGE)?;
+    let tuning_sampled =
+        sampled_check(&plant, &tuning.gains, &weights, spec, DEFAULT_MARGIN).in_stage(STAGE)?;
     Ok(PaperCase {
         plant,
         weights,
         paper_gains,
         tuning,
+        paper_gains_sampled,
+        tuning_sampled,
     })
 }
