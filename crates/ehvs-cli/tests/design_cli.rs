@@ -336,7 +336,7 @@ fn every_flag_has_help_text() {
 
 /// Issue 14: the paper's gains on the sampled loop at 0.1 s. Reference:
 /// `crates/ehvs/tests/refs/sampled_refs.rs` case `paper_t0p1` (mpmath,
-/// 50 digits): ||W_S S_d|| = 1.105208526883431609 at 5.00715613 rad/s.
+/// 50 digits): ||W_S S_d|| = 1.105_208_526_883_431_5 at 5.00715613 rad/s.
 #[test]
 fn analyze_ts_reports_the_sampled_violation_of_24() {
     let gains = [
@@ -351,8 +351,8 @@ fn analyze_ts_reports_the_sampled_violation_of_24() {
     args.extend(gains);
     let v = json_of(&ehvs(&args));
     let s = &v["sampled"];
-    assert!((num(s, "ws_s_hinf") - 1.105208526883431609).abs() < 1e-9);
-    assert!(num(s, "ws_s_upper_bound") >= 1.105208526883431609 - 1e-12);
+    assert!((num(s, "ws_s_hinf") - 1.105_208_526_883_431_5).abs() < 1e-9);
+    assert!(num(s, "ws_s_upper_bound") >= 1.105_208_526_883_431_5 - 1e-12);
     assert!((num(s, "ws_s_peak_rad_s") - 5.007156131405509).abs() < 1e-3);
     assert!(num(s, "wt_t_hinf") < 1.0);
     assert_eq!(s["feasible"], Value::Bool(false));

@@ -48,6 +48,7 @@ struct SampledRef {
     max_pole_ln_over_ts: f64,
 }
 
+#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
 mod refs {
     use super::SampledRef;
     include!("refs/sampled_refs.rs");
