@@ -107,7 +107,7 @@ fn prbs_through_the_inverse_is_the_library_run_and_identifies() {
         inverse: default_inverse(),
         gains: ehvs::core::pid::PidGains::PAPER,
         integrator: Default::default(),
-        kv_v_per_lpm: None,
+        ..ControllerSpec::section5(StructureKind::FeedforwardOnly)
     };
     let mut files = Vec::new();
     for seed in [1u64, 2, 3] {

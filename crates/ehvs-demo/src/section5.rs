@@ -145,7 +145,7 @@ pub fn run(
         inverse: *inverse,
         gains: *gains,
         integrator,
-        kv_v_per_lpm: None,
+        ..ControllerSpec::section5(structure)
     };
     let (tracking, tustin, euler) = (
         ScenarioKind::Tracking,

@@ -5,9 +5,11 @@
 //! ([`ehvs_runtime::profile`]).
 //!
 //! Each cycle reads the flow, steps the controller (the same core code as
-//! `ehvs simulate`, built the same way: the inverse model and PID gains
-//! from their files, k_v from the inverse model over 40–60 % of the
-//! reference range) and writes the valve command. A failed, timed-out
+//! `ehvs simulate`, built the same way: the inverse model and the
+//! controller file (`design pid --out controller.toml`; a pid.toml with
+//! only kp/ki/kd reads as one), k_v given by `--kv`, the file, or the
+//! inverse model's mean slope along the reference) and writes the valve
+//! command. A controller file designed for another sample time is refused. A failed, timed-out
 //! (timeout: the profile's, at most 0.4 of the wall period) or
 //! out-of-range read or write commands the safe value and flags the row;
 //! the link is reopened with backoff while the loop keeps its rate. Ctrl-C
@@ -24,17 +26,18 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use clap::Args;
+use ehvs::core::structure::StructureKind;
+use ehvs::data::controller_file::read_controller_file;
 use ehvs::data::inverse_file::read_inverse_file;
-use ehvs::data::pid_file::read_pid_file;
 use ehvs::sim::{ControllerSpec, Metrics, MetricsConfig, Scenario, Series, sample_reference};
 use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
 use ehvs_runtime::session::SessionReport;
 use ehvs_runtime::stop::StopCause;
 
 use crate::args::{
-    IntegratorArg, RealtimeArgs, ReferenceArgs, host_port, reference_error, structure,
+    IntegratorArg, RealtimeArgs, ReferenceArgs, host_port, positive, reference_error, structure,
 };
 use crate::output::{Out, outln};
 use crate::realtime::{Limits, LiveInfo, Plan, Target, run_session};
@@ -57,15 +60,18 @@ pub struct RunArgs {
     /// Inverse model (inverse.toml).
     #[arg(long, value_name = "FILE")]
     inverse: PathBuf,
-    /// PID gains (pid.toml).
+    /// The controller (controller.toml of `design pid --out`, or a pid.toml with kp, ki, kd).
     #[arg(long, value_name = "FILE")]
     pid: PathBuf,
-    /// Controller structure: ff, fb, cascade or parallel.
-    #[arg(long, value_name = "KIND", default_value = "parallel")]
-    structure: String,
-    /// Discretisation of the PID's integral: tustin, backward-euler or forward-euler.
-    #[arg(long, value_enum, default_value_t = IntegratorArg::Tustin)]
-    integrator: IntegratorArg,
+    /// Controller structure: ff, fb, cascade or parallel [default: the file's, else parallel].
+    #[arg(long, value_name = "KIND")]
+    structure: Option<String>,
+    /// Discretisation of the PID's integral: tustin, backward-euler or forward-euler [default: the file's, else tustin].
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
+    /// k_v, V per L/min [default: the file's, else the inverse model's mean slope along the reference].
+    #[arg(long, value_name = "V_PER_LPM", value_parser = positive)]
+    kv: Option<f64>,
     #[command(flatten)]
     reference: ReferenceArgs,
     #[command(flatten)]
@@ -79,7 +85,8 @@ pub struct RunArgs {
 /// cannot be written, or a safe command that could not be written at exit,
 /// as one line.
 pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
-    let structure = structure(&args.structure)?;
+    let file = read_controller_file(&args.pid)?;
+    let pid_name = args.pid.display();
     let default = Scenario::section5_tracking();
     let spec = args
         .reference
@@ -88,30 +95,51 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
         .unwrap_or(ehvs::signal::ReferenceSpec::Signal(default.reference));
     let reference = sample_reference(
         &spec,
-        args.reference.ts,
+        args.reference.ts.or(file.ts_s),
         args.reference.duration,
         (default.ts_s, default.duration_s),
     )
     .map_err(reference_error)?;
     let (y_d, ts) = (reference.y_d_lpm, reference.ts_s);
-    let spec = ControllerSpec {
-        structure,
+    if let Some(file_ts) = file.ts_s
+        && (ts - file_ts).abs() > 1e-9 * file_ts
+    {
+        bail!(
+            "--ts {ts}: {pid_name} was designed and certified for ts_s = {file_ts} s; \
+             run it at that sample time, or design for {ts} s (ehvs design pid --ts {ts})"
+        );
+    }
+    let mut spec = ControllerSpec {
         inverse: read_inverse_file(&args.inverse)?,
-        gains: read_pid_file(&args.pid)?,
-        integrator: args.integrator.into(),
-        kv_v_per_lpm: None,
-    };
-    let (mut controller, _kv) = spec.build(ts, COMMAND_FULL_SCALE_V, &y_d)?;
+        ..ControllerSpec::section5(StructureKind::Parallel)
+    }
+    .with_file(&file)
+    .with_context(|| format!("{pid_name}"))?;
+    if let Some(s) = &args.structure {
+        spec.structure = structure(s)?;
+    }
+    if let Some(i) = args.integrator {
+        spec.integrator = i.into();
+    }
+    if let Some(kv) = args.kv {
+        spec.kv_v_per_lpm = Some(kv);
+    }
+    let (mut controller, kv) = spec
+        .build(ts, COMMAND_FULL_SCALE_V, &y_d)
+        .with_context(|| format!("controller of {pid_name}"))?;
+    let structure_name = spec.structure.as_str();
     let target = match (&args.modbus, &args.realtime.device) {
         (_, Some(path)) => Target::Device(path),
         (Some(addr), None) => Target::Modbus(addr),
         (None, None) => anyhow::bail!("give the rig: --modbus ADDR or --device FILE"),
     };
     let live = LiveInfo {
-        title: format!("ehvs run: {} controller", args.structure),
+        title: format!("ehvs run: {structure_name} controller"),
         controller: serde_json::json!({
-            "structure": args.structure,
-            "integrator": format!("{:?}", args.integrator),
+            "structure": structure_name,
+            "integrator": format!("{:?}", spec.integrator),
+            "kv_v_per_lpm": kv,
+            "certificate": file.certificate,
             "pid": spec.gains,
             "pid_file": args.pid.display().to_string(),
             "inverse": spec.inverse,

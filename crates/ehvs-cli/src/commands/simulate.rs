@@ -21,7 +21,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use ehvs::core::pid::{Integrator, PidGains};
 use ehvs::core::structure::StructureKind;
@@ -155,7 +155,7 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
             .as_ref()
             .map_or(Integrator::Tustin, |c| c.integrator),
     };
-    let spec = ControllerSpec {
+    let mut spec = ControllerSpec {
         structure,
         inverse,
         gains,
@@ -163,7 +163,16 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
         kv_v_per_lpm: args
             .kv
             .or_else(|| file_structure.and_then(|s| s.kv_v_per_lpm)),
+        ..ControllerSpec::section5(structure)
     };
+    if let (Some(file), Some(path)) = (&controller, &args.pid) {
+        // τ_f and anti-windup from the file; the flags above keep priority.
+        let from_file = spec
+            .with_file(file)
+            .with_context(|| format!("{}", path.display()))?;
+        spec.tau_f_s = from_file.tau_f_s;
+        spec.anti_windup = from_file.anti_windup;
+    }
     let result = run_reference(&y_d, &rig, &spec, seed, &MetricsConfig::default())?;
     if let Some(path) = &args.out {
         result.run.write_csv(path)?;

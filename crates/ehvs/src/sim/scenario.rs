@@ -40,7 +40,7 @@ use std::str::FromStr;
 
 use ehvs_core::actuator::{Actuator, ActuatorError, VoltRange};
 use ehvs_core::inverse::{InverseError, InversePi, InversePiParams};
-use ehvs_core::pid::{Integrator, Pid, PidError, PidGains};
+use ehvs_core::pid::{AntiWindup, Integrator, Pid, PidError, PidGains};
 use ehvs_core::structure::{
     Cascade, FeedforwardOnly, Parallel, PidOnly, Structure, StructureError, StructureKind,
     feedforward_slope, trajectory_slope,
@@ -48,6 +48,7 @@ use ehvs_core::structure::{
 
 use super::closed_loop::{Run, simulate};
 use super::metrics::{Metrics, MetricsConfig, MetricsError};
+use crate::data::controller_file::ControllerFile;
 use crate::rig::{DisturbanceSpec, RigConfig, RigError, VirtualRig, default_inverse};
 use crate::signal::{Sampling, Signal, SignalError, SignalSpec};
 
@@ -97,6 +98,9 @@ pub enum SimError {
     /// A series the metrics cannot judge.
     #[error(transparent)]
     Metrics(#[from] MetricsError),
+    /// A controller setting the structures cannot apply.
+    #[error("{0}")]
+    Unsupported(&'static str),
 }
 
 /// `From` for the variants that print their cause (`#[from]` would also
@@ -253,6 +257,10 @@ pub struct ControllerSpec {
     /// k_v, V per L/min, for `fb` and `parallel`; `None`: the inverse
     /// model's mean slope along the reference (see the module docs).
     pub kv_v_per_lpm: Option<f64>,
+    /// The PID's derivative filter τ_f, s; `None`: T/10.
+    pub tau_f_s: Option<f64>,
+    /// The PID's anti-windup.
+    pub anti_windup: AntiWindup,
 }
 
 impl ControllerSpec {
@@ -266,6 +274,8 @@ impl ControllerSpec {
             gains: PidGains::PAPER,
             integrator: Integrator::Tustin,
             kv_v_per_lpm: None,
+            tau_f_s: None,
+            anti_windup: AntiWindup::Clamping,
         }
     }
 
@@ -277,6 +287,34 @@ impl ControllerSpec {
             inverse,
             ..Self::section5(StructureKind::FeedforwardOnly)
         }
+    }
+
+    /// This spec with the settings of a controller file: its gains,
+    /// integrator, anti-windup and τ_f, and its structure and k_v where it
+    /// has them (a given k_v is kept if the file has none).
+    ///
+    /// # Errors
+    /// [`SimError::Unsupported`] for PID output limits: every structure sets
+    /// the PID's limits itself each sample (what the actuator has left), so
+    /// a fixed limit from the file would be silently replaced.
+    pub fn with_file(self, file: &ControllerFile) -> Result<Self, SimError> {
+        if file.output_limits.is_some() {
+            return Err(SimError::Unsupported(
+                "pid.output_min/output_max: PID output limits are set by the structure each sample (what the actuator has left); remove them from the file",
+            ));
+        }
+        Ok(Self {
+            gains: file.gains,
+            integrator: file.integrator,
+            anti_windup: file.anti_windup,
+            tau_f_s: file.tau_f_s,
+            structure: file.structure.map_or(self.structure, |s| s.kind),
+            kv_v_per_lpm: file
+                .structure
+                .and_then(|s| s.kv_v_per_lpm)
+                .or(self.kv_v_per_lpm),
+            ..self
+        })
     }
 
     /// The k_v of the spec for the reference `reference_lpm`: the given
@@ -327,7 +365,12 @@ impl ControllerSpec {
         let actuator = Actuator::new(-full_scale_v, full_scale_v)?;
         let volt_range = actuator.range();
         let ff = InversePi::new(self.inverse, volt_range)?;
-        let pid = Pid::new(self.gains, ts_s)?.with_integrator(self.integrator)?;
+        let mut pid = Pid::new(self.gains, ts_s)?
+            .with_integrator(self.integrator)?
+            .with_anti_windup(self.anti_windup)?;
+        if let Some(tau_f_s) = self.tau_f_s {
+            pid = pid.with_tau_f(tau_f_s)?;
+        }
         // Each structure from its own constructor: k_v only where it applies.
         Ok(match self.structure {
             StructureKind::FeedforwardOnly => (
