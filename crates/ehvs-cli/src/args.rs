@@ -181,6 +181,11 @@ pub struct PlantArgs {
 }
 
 impl PlantArgs {
+    /// The plant file, if one is given.
+    pub fn file(&self) -> Option<&std::path::Path> {
+        self.plant.as_deref()
+    }
+
     /// The plant and where it came from.
     pub fn load(&self) -> Result<(Tf, String)> {
         if let Some(path) = &self.plant {
@@ -315,6 +320,9 @@ pub struct RealtimeArgs {
     /// Write one CSV row per cycle to this file, as the run goes.
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
+    /// Replace an existing --log file (a log is a measurement: refused otherwise).
+    #[arg(long, requires = "log")]
+    pub force: bool,
 }
 
 #[cfg(test)]

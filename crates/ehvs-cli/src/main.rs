@@ -11,6 +11,7 @@ mod args;
 mod commands;
 mod format;
 mod output;
+mod paths;
 mod realtime;
 mod view;
 

@@ -91,6 +91,10 @@ impl DemoObserver for Terminal {
 /// # Errors
 /// A failed stage, or a report folder that cannot be written.
 pub fn run(args: &DemoArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .output("--out", &args.out)
+        .clean_on_signals(true)
+        .check()?;
     let options = DemoOptions {
         seed: args.seed,
         quick: args.quick,

@@ -134,6 +134,14 @@ impl Mode {
 /// # Errors
 /// Any bad file, flag value or run, as one line.
 pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--signal", &args.signal)
+        .input("--rig", &args.rig.rig)
+        .input("--inverse", &args.inverse)
+        .output("--out", &args.out)
+        .log("--log", &args.realtime.log, args.realtime.force)
+        .clean_on_signals(args.modbus.is_none())
+        .check()?;
     let seed = args.rig.seed();
     let signal = read_measurement(&args.signal, &ColumnSpec::new().keep_all_columns())?;
     let name = args.signal.display();

@@ -68,6 +68,12 @@ pub struct RunArgs {
 /// cannot be written, or a safe command that could not be written at exit,
 /// as one line.
 pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--inverse", &args.inverse)
+        .input("--pid", &args.pid)
+        .input("--reference", &args.reference.reference)
+        .log("--log", &args.realtime.log, args.realtime.force)
+        .check()?;
     let structure = structure(&args.structure)?;
     let default = Scenario::section5_tracking();
     let spec = args

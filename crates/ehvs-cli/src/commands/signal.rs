@@ -42,7 +42,7 @@ struct Output {
     #[arg(long, value_name = "NAME")]
     column: Option<String>,
     /// Sample time, s.
-    #[arg(long, value_name = "S", default_value_t = Sampling::PAPER_TS_S, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long = "ts", alias = "ts-s", value_name = "S", default_value_t = Sampling::PAPER_TS_S, allow_negative_numbers = true, value_parser = number)]
     ts_s: f64,
 }
 
@@ -65,7 +65,8 @@ struct TriangleArgs {
     offset: f64,
     /// Duration, s (both ends sampled).
     #[arg(
-        long,
+        long = "duration",
+        alias = "duration-s",
         value_name = "S",
         default_value_t = 100.0,
         allow_negative_numbers = true,
@@ -97,7 +98,8 @@ struct PrbsArgs {
     seed: Option<u32>,
     /// Duration, s (both ends sampled).
     #[arg(
-        long,
+        long = "duration",
+        alias = "duration-s",
         value_name = "S",
         default_value_t = 25.0,
         allow_negative_numbers = true,
@@ -135,7 +137,7 @@ struct SineArgs {
     #[arg(long, value_name = "RAD", value_parser = parse_phase, allow_hyphen_values = true)]
     phase_rad: Option<f64>,
     /// Duration, s (preset: 40 or 30).
-    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = number)]
+    #[arg(long = "duration", alias = "duration-s", value_name = "S", allow_negative_numbers = true, value_parser = number)]
     duration_s: Option<f64>,
     #[command(flatten)]
     output: Output,
@@ -205,6 +207,10 @@ pub fn run(args: &SignalArgs, out: &mut Out) -> Result<()> {
             ("sine", "r", s.samples(), s.times_s(), &a.output)
         }
     };
+    crate::paths::Files::new()
+        .output("--out", &output.out)
+        .clean_on_signals(true)
+        .check()?;
     let column = output.column.as_deref().unwrap_or(default_column);
     write_csv(&output.out, &[("t", &times), (column, &values)])
         .with_context(|| format!("writing the {kind} signal"))?;

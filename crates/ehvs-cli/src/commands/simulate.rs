@@ -113,6 +113,14 @@ struct SimulateJson<'a> {
 /// # Errors
 /// Any bad file, flag value or run, as one line.
 pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--rig", &args.rig.rig)
+        .input("--inverse", &args.inverse)
+        .input("--pid", &args.pid)
+        .input("--reference", &args.reference.reference)
+        .output("--out", &args.out)
+        .clean_on_signals(true)
+        .check()?;
     let structure = structure(&args.structure)?;
     let seed = args.rig.seed();
     let overrides = ScenarioOverrides {

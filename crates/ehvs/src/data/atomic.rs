@@ -9,10 +9,48 @@
 //!   would. A rename would swap the device node for a regular file: run as
 //!   root, `--out /dev/null` would turn `/dev/null` into a file that every
 //!   later reader of `/dev/null` reads back.
+//!
+//! The temporary files alive at any moment are kept in a registry, so
+//! that a program's signal handler can remove them before it exits
+//! ([`remove_temp_files`]); the library installs no handler itself.
 
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// The temporary files of [`write_atomic`] that exist now.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes every temporary file of [`write_atomic`] that exists now, and
+/// blocks any later one until the process ends: the registry stays locked,
+/// so a write in progress on another thread can neither create a new
+/// temporary file nor rename one into place. For a signal handler that
+/// exits the process right after (SIGINT, SIGTERM); SIGKILL leaves the
+/// file behind, nothing can be done about that.
+///
+/// Returns the paths removed.
+pub fn remove_temp_files() -> Vec<PathBuf> {
+    let guard = live();
+    let removed = guard
+        .iter()
+        .filter(|p| fs::remove_file(p).is_ok())
+        .cloned()
+        .collect();
+    // Held for the rest of the process (see above).
+    std::mem::forget(guard);
+    removed
+}
+
+/// The temporary files of [`write_atomic`] that exist now (tests).
+pub fn temp_files() -> Vec<PathBuf> {
+    live().clone()
+}
 
 /// A temporary path in the same directory as `path` (so the final rename
 /// stays on one file system), unique to this process.
@@ -55,13 +93,27 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     }
     let tmp = temp_path_for(&target);
     let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
+        // Created and registered in one step, renamed and unregistered in
+        // another: a signal handler's sweep sees every file that exists.
+        let mut f = {
+            let mut live = live();
+            let f = fs::File::create(&tmp)?;
+            live.push(tmp.clone());
+            f
+        };
         f.write_all(bytes)?;
         f.sync_all()?;
-        fs::rename(&tmp, &target)
+        let mut live = live();
+        let renamed = fs::rename(&tmp, &target);
+        if renamed.is_ok() {
+            live.retain(|p| p != &tmp);
+        }
+        renamed
     })();
     if result.is_err() {
+        let mut live = live();
         let _ = fs::remove_file(&tmp);
+        live.retain(|p| p != &tmp);
     }
     result
 }
@@ -132,6 +184,15 @@ mod tests {
                 .is_symlink()
         );
         assert_eq!(fs::read(&target).unwrap(), b"new");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_registry_is_empty_after_writes() {
+        let dir = std::env::temp_dir().join(format!("ehvs-atomic-reg-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        write_atomic(&dir.join("r.txt"), b"x").unwrap();
+        assert!(!temp_files().iter().any(|p| p.starts_with(&dir)));
         fs::remove_dir_all(&dir).unwrap();
     }
 

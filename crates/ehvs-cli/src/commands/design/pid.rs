@@ -63,6 +63,11 @@ struct TuningJson<'a> {
 
 /// Runs `ehvs design pid`.
 pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--plant", a.plant.file())
+        .output("--out", &a.out)
+        .clean_on_signals(true)
+        .check()?;
     let (plant, from) = a.plant.load()?;
     let w = a.weights.weights()?;
     let margin = a.weights.margin;

@@ -56,6 +56,11 @@ pub struct DynamicsArgs {
 
 /// Runs `ehvs identify dynamics`.
 pub fn run(a: &DynamicsArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--data", &a.data)
+        .output("--out", &a.out)
+        .clean_on_signals(true)
+        .check()?;
     let x0 = match a.initial_state {
         X0::Auto => InitialState::Auto,
         X0::Zero => InitialState::Zero,

@@ -76,6 +76,11 @@ fn bar(len: u64, what: &str) -> Option<ProgressBar> {
 
 /// Runs `ehvs identify hysteresis`.
 pub fn run(a: &HysteresisArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--data", &a.data)
+        .output("--out", &a.out)
+        .clean_on_signals(true)
+        .check()?;
     let fit = HysteresisFit::new()
         .with_n(a.n)?
         .with_scaling(a.c_v, a.c_y)?
