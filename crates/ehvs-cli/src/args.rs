@@ -26,6 +26,8 @@ use ehvs::signal::ReferenceSpec;
 use ehvs::sim::ReferenceError;
 use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
 
+use crate::format::num;
+
 pub use ehvs::optim::DEFAULT_SEED;
 
 // ---------------------------------------------------------------- parsers
@@ -43,7 +45,7 @@ pub fn positive(text: &str) -> Result<f64, String> {
     if x.is_finite() && x > 0.0 {
         Ok(x)
     } else {
-        Err(format!("{x}: must be finite and > 0"))
+        Err(format!("{}: must be finite and > 0", num(x)))
     }
 }
 
@@ -53,7 +55,7 @@ pub fn non_negative(text: &str) -> Result<f64, String> {
     if x.is_finite() && x >= 0.0 {
         Ok(x)
     } else {
-        Err(format!("{x}: must be finite and >= 0"))
+        Err(format!("{}: must be finite and >= 0", num(x)))
     }
 }
 
@@ -63,7 +65,7 @@ pub fn unit_interval(text: &str) -> Result<f64, String> {
     if x.is_finite() && x > 0.0 && x < 1.0 {
         Ok(x)
     } else {
-        Err(format!("{x}: must be in (0, 1)"))
+        Err(format!("{}: must be in (0, 1)", num(x)))
     }
 }
 
@@ -73,7 +75,11 @@ pub fn command_v(text: &str) -> Result<f64, String> {
     if v.is_finite() && v.abs() <= COMMAND_FULL_SCALE_V {
         Ok(v)
     } else {
-        Err(format!("{v}: must be within ±{COMMAND_FULL_SCALE_V} V"))
+        Err(format!(
+            "{}: must be within ±{} V",
+            num(v),
+            num(COMMAND_FULL_SCALE_V)
+        ))
     }
 }
 
@@ -274,8 +280,10 @@ pub fn reference_error(e: ReferenceError) -> anyhow::Error {
             file_ts_s,
             requested_ts_s,
         } => anyhow!(
-            "{}: sample time {file_ts_s} s differs from --ts {requested_ts_s} s",
-            path.display()
+            "{}: sample time {} s differs from --ts {} s",
+            path.display(),
+            num(file_ts_s),
+            num(requested_ts_s)
         ),
         ReferenceError::Signal(e) => anyhow!("--reference/--duration/--ts: {e}"),
         e => e.into(),
@@ -351,6 +359,14 @@ mod tests {
         assert!(unit_interval("1e-9").is_ok());
         assert_eq!(command_v("11"), Err("11: must be within ±10 V".to_owned()));
         assert!(command_v("-10").is_ok());
+        assert_eq!(
+            positive("-1e300"),
+            Err("-1e300: must be finite and > 0".to_owned())
+        );
+        assert_eq!(
+            command_v("1e200"),
+            Err("1e200: must be within ±10 V".to_owned())
+        );
         assert_eq!(coefficient("y"), Err("\"y\" is not a number".to_owned()));
         assert_eq!(
             seed("-3"),

@@ -44,10 +44,21 @@ pub fn short(x: f64) -> String {
     format!("{m}{exp}")
 }
 
+/// `x` in its shortest round-trip form, in exponent notation outside
+/// 1e-4 <= |x| < 1e16 (`0.1`, `3`, `1e300`, `-2.5e-7`), never hundreds of
+/// digits as `{}` prints a huge or tiny f64; `inf`, `-inf`, `NaN`.
+pub fn num(x: f64) -> String {
+    let s = format!("{x:?}");
+    match s.strip_suffix(".0") {
+        Some(whole) => whole.to_owned(),
+        None => s,
+    }
+}
+
 /// A finite number or `-` / `inf`.
 pub fn opt_num(v: Option<f64>) -> String {
     match v {
-        Some(x) if x.is_finite() => format!("{x}"),
+        Some(x) if x.is_finite() => num(x),
         Some(x) if x.is_infinite() => "inf".to_owned(),
         _ => "-".to_owned(),
     }
@@ -143,6 +154,28 @@ impl From<&Complex64> for PoleJson {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Expected texts written by hand from the rule (shortest round trip,
+    /// exponent outside [1e-4, 1e16)).
+    #[test]
+    fn num_is_short_and_round_trips() {
+        for (x, want) in [
+            (0.1, "0.1"),
+            (3.0, "3"),
+            (-0.0, "-0"),
+            (1e300, "1e300"),
+            (-2.5e-7, "-2.5e-7"),
+            (30.000000000000004, "30.000000000000004"),
+            (1e16, "1e16"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(num(x), want);
+            if x.is_finite() {
+                assert_eq!(num(x).parse::<f64>().unwrap().to_bits(), x.to_bits());
+            }
+        }
+        assert!(num(5e-324).len() < 10 && num(f64::MAX).len() < 25);
+    }
 
     #[test]
     fn numbers_and_polynomials_read_as_written() {

@@ -1,6 +1,7 @@
 //! Everything `ehvs` writes for its user: stdout through one sink
 //! ([`Out`]), JSON through one path ([`Out::json`]), errors as one line on
-//! stderr ([`finish`], [`usage_error`]).
+//! stderr ([`finish`]; a command line clap cannot parse gets clap's whole
+//! message, [`usage_error`]).
 //!
 //! # Stdout
 //! One policy for every subcommand: when the reader has gone (`ehvs … |
@@ -64,6 +65,11 @@ impl Out {
     /// Writes one line.
     pub fn line(&mut self, args: fmt::Arguments<'_>) {
         self.write(|o| o.write_fmt(args).and_then(|()| o.write_all(b"\n")));
+    }
+
+    /// Writes bytes as they are (a generated script or manual page).
+    pub fn raw(&mut self, bytes: &[u8]) {
+        self.write(|o| o.write_all(bytes));
     }
 
     /// Writes `value` as one JSON document and a newline.
@@ -154,17 +160,63 @@ pub fn finish(out: Out, result: Result<()>) -> ExitCode {
 
 /// The error and its causes on one line, `outer: inner: …` (anyhow's
 /// alternate form). Every library error either prints its cause or returns
-/// it as `source()`, never both, so each cause appears once.
+/// it as `source()`, never both, so each cause appears once. Numbers that a
+/// library printed with `{}` in hundreds of digits are shortened
+/// ([`short_numbers`]).
 fn one_line(e: &anyhow::Error) -> String {
-    format!("{e:#}")
+    short_numbers(&format!("{e:#}"))
+}
+
+/// Every decimal number of more than 17 significant digits' length in
+/// `text` (only `{}` of a huge or tiny f64 prints one: a shortest
+/// round-trip form never needs more) rewritten in its shortest round-trip
+/// form with an exponent (`1e300`, `5e-301`); the value is unchanged.
+pub fn short_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        let starts = b[i].is_ascii_digit() && (i == 0 || !is_word(b[i - 1]));
+        if !starts {
+            let ch = text[i..].chars().next().unwrap_or(' ');
+            out.push(ch);
+            i += ch.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        while j < b.len() && b[j].is_ascii_digit() {
+            j += 1;
+        }
+        if j + 1 < b.len() && b[j] == b'.' && b[j + 1].is_ascii_digit() {
+            j += 1;
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+        }
+        let token = &text[i..j];
+        let digits = token.bytes().filter(u8::is_ascii_digit).count();
+        let plain = j == b.len() || !is_word(b[j]);
+        match token.parse::<f64>() {
+            Ok(x) if digits > 17 && plain => out.push_str(&crate::format::num(x)),
+            _ => out.push_str(token),
+        }
+        i = j;
+    }
+    out
+}
+
+/// Part of a name or a number (so `x1000…` or `1.5e10…` are left alone).
+fn is_word(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_' || c == b'.'
 }
 
 /// Help and version go to stdout as clap prints them. A flag value its
 /// parser refused is one line naming the flag and the reason
-/// (`error: --ts: 0: must be finite and > 0`); every other parse error
-/// becomes its first line, without clap's tips and usage block. Status 2,
-/// like every other error of `ehvs`.
-pub fn usage_error(e: &clap::Error) -> ExitCode {
+/// (`error: --ts: 0: must be finite and > 0`); every other parse error is
+/// clap's whole message (the missing arguments, the similar flag, the
+/// possible values, the usage line), its last line pointing to the
+/// subcommand's own `--help`. Status 2, like every other error of `ehvs`.
+pub fn usage_error(e: &clap::Error, command: &str) -> ExitCode {
     if matches!(
         e.kind(),
         ErrorKind::DisplayHelp
@@ -179,11 +231,42 @@ pub fn usage_error(e: &clap::Error) -> ExitCode {
         eprintln!("error: {line}");
         return ExitCode::from(2);
     }
-    let rendered = e.render().to_string();
-    let first = rendered.lines().next().unwrap_or("invalid arguments");
-    let first = first.strip_prefix("error: ").unwrap_or(first);
-    eprintln!("error: {first} (see `ehvs --help`)");
+    eprint!("{}", full_usage_error(&e.render().to_string(), command));
     ExitCode::from(2)
+}
+
+/// clap's rendered error with its closing "try '--help'" line naming the
+/// subcommand `command` (`try 'ehvs identify hysteresis --help'`).
+fn full_usage_error(rendered: &str, command: &str) -> String {
+    let mut text = String::new();
+    let mut pointed = false;
+    for line in rendered.lines() {
+        if line.starts_with("For more information, try '--help'") {
+            text.push_str(&format!("For more information, try '{command} --help'.\n"));
+            pointed = true;
+        } else {
+            text.push_str(line);
+            text.push('\n');
+        }
+    }
+    if !pointed {
+        text.push_str(&format!("For more information, try '{command} --help'.\n"));
+    }
+    text
+}
+
+/// The subcommand a command line names (`ehvs identify hysteresis`): the
+/// longest chain of subcommand names among `args`, from the root `cmd`.
+pub fn command_path(cmd: &clap::Command, args: &[String]) -> String {
+    let mut path = vec![cmd.get_name().to_owned()];
+    let mut at = cmd;
+    for a in args {
+        if let Some(sub) = at.find_subcommand(a) {
+            path.push(sub.get_name().to_owned());
+            at = sub;
+        }
+    }
+    path.join(" ")
 }
 
 /// `--flag: reason` of a value a parser refused.
@@ -194,4 +277,38 @@ fn value_error(e: &clap::Error) -> Option<String> {
     let flag = arg.split_whitespace().next()?;
     let reason = std::error::Error::source(e)?;
     Some(format!("{flag}: {reason}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The long forms are what `{}` prints for 1e300, 5e-301 and 1e-300
+    /// (Rust's Display of f64: every digit, no exponent).
+    #[test]
+    fn long_numbers_are_shortened_and_others_kept() {
+        let big = format!("{}", 1e300);
+        let tiny = format!("{}", 1e-300);
+        assert!(big.len() > 300 && tiny.len() > 300);
+        assert_eq!(
+            short_numbers(&format!(
+                "freq_hz = {big}: at or above 5 Hz of ts = {tiny} s"
+            )),
+            "freq_hz = 1e300: at or above 5 Hz of ts = 1e-300 s"
+        );
+        let kept =
+            "x.csv:12: v = 30.000000000000004 V, 1e308, item 3 of 4, a_l[1], 12345678901234567";
+        assert_eq!(short_numbers(kept), kept);
+        assert_eq!(short_numbers("−ü 5"), "−ü 5");
+    }
+
+    #[test]
+    fn usage_errors_point_to_the_subcommand_help() {
+        let rendered =
+            "error: x\n\nUsage: ehvs signal sine\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            full_usage_error(rendered, "ehvs signal sine"),
+            "error: x\n\nUsage: ehvs signal sine\n\nFor more information, try 'ehvs signal sine --help'.\n"
+        );
+    }
 }

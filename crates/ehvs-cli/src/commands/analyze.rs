@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use ehvs::core::pid::PidGains;
 use ehvs::data::pid_file::read_pid_file;
@@ -150,8 +150,13 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         (None, Some(kp), Some(ki), Some(kd)) => PidGains { kp, ki, kd },
         _ => bail!("give --kp, --ki and --kd, or --pid FILE"),
     };
-    let an = analyze(&plant, &gains, &w, margin)?;
-    let sd = sampled_data_check(&plant, &gains, a.ts, a.tau_f, &an)?;
+    let src = || match &a.pid {
+        Some(p) => format!("gains of --pid {}, plant {from}", p.display()),
+        None => format!("gains --kp/--ki/--kd, plant {from}"),
+    };
+    let an = analyze(&plant, &gains, &w, margin).with_context(src)?;
+    let sd = sampled_data_check(&plant, &gains, a.ts, a.tau_f, &an)
+        .with_context(|| format!("--ts/--tau-f, {}", src()))?;
     let paper = is_paper_case(&plant, &w, &gains);
     if a.json {
         let rest = AnalyzeJson {

@@ -243,7 +243,7 @@ fn read(path: &Path) -> Result<String> {
 pub fn run(args: &HinfArgs, out: &mut Out) -> Result<()> {
     if let Some(path) = &args.batch {
         let text = read(path)?;
-        let specs: Vec<SysSpec> = serde_json::from_str(&text)
+        let specs: Vec<SysSpec> = crate::json_input::parse(&text)
             .with_context(|| format!("{}: not a JSON array of systems", path.display()))?;
         let total = specs.len();
         let mut results = Vec::with_capacity(total);
@@ -256,7 +256,7 @@ pub fn run(args: &HinfArgs, out: &mut Out) -> Result<()> {
     }
     let sys = if let Some(path) = &args.ss {
         let text = read(path)?;
-        let spec: SysSpec = serde_json::from_str(&text)
+        let spec: SysSpec = crate::json_input::parse(&text)
             .with_context(|| format!("{}: not a system object", path.display()))?;
         build(spec).with_context(|| path.display().to_string())?
     } else {
@@ -265,7 +265,10 @@ pub fn run(args: &HinfArgs, out: &mut Out) -> Result<()> {
         };
         System::Tf(Tf::with_dt(num.clone(), den.clone(), args.dt).context("--num/--den")?)
     };
-    let outcome = compute(&sys, args.repeat)?;
+    let outcome = compute(&sys, args.repeat).with_context(|| match &args.ss {
+        Some(p) => p.display().to_string(),
+        None => "--num/--den".to_owned(),
+    })?;
     if args.json {
         out.json(&json_of(&outcome), Layout::Line)
     } else {

@@ -4,11 +4,13 @@
 //! [`crate::format`] and [`crate::view`]; no subcommand uses another's.
 
 pub mod analyze;
+pub mod completions;
 pub mod demo;
 pub mod design;
 pub mod experiment;
 pub mod hinf;
 pub mod identify;
+pub mod man;
 pub mod rig_server;
 pub mod run;
 pub mod signal;

@@ -4,12 +4,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
 use clap::{Args, Subcommand, ValueEnum};
 use ehvs::data::csv::write_csv;
-use ehvs::signal::{Prbs, Sampling, Signal, SignalSpec, Sine, Triangle, min_max};
+use ehvs::signal::{Prbs, Sampling, Signal, SignalError, SignalSpec, Sine, Triangle, min_max};
 
 use crate::args::{number, whole};
+use crate::format::{num, short};
 use crate::output::{Out, outln};
 
 /// Arguments of `ehvs signal`.
@@ -163,6 +164,46 @@ fn parse_prbs_seed(text: &str) -> Result<u32, String> {
     }
 }
 
+/// A rejected parameter in the words of the flags (`--freq-hz: 1e308: at
+/// or above …`), the library naming its spec field.
+fn flags(e: SignalError) -> anyhow::Error {
+    let flag = |field: &str| format!("--{}", field.replace('_', "-"));
+    match e {
+        SignalError::InvalidParameter {
+            field,
+            value,
+            requirement,
+            ..
+        } => anyhow!("{}: {}: must be {requirement}", flag(field), num(value)),
+        SignalError::InvalidInteger {
+            field,
+            value,
+            requirement,
+            ..
+        } => anyhow!("{}: {value}: must be {requirement}", flag(field)),
+        SignalError::AboveNyquist {
+            freq_hz,
+            nyquist_hz,
+            ts_s,
+            ..
+        } => anyhow!(
+            "--freq-hz: {}: at or above the Nyquist frequency {} Hz of --ts {} s",
+            num(freq_hz),
+            num(nyquist_hz),
+            num(ts_s)
+        ),
+        SignalError::InvalidSampling {
+            ts_s,
+            duration_s,
+            reason,
+        } => anyhow!(
+            "--ts {} s, --duration {} s: {reason}",
+            num(ts_s),
+            num(duration_s)
+        ),
+    }
+}
+
 /// Runs `ehvs signal`.
 ///
 /// # Errors
@@ -173,21 +214,26 @@ pub fn run(args: &SignalArgs, out: &mut Out) -> Result<()> {
             let s = Triangle::new(
                 a.freq_hz,
                 a.amplitude,
-                Sampling::new(a.output.ts_s, a.duration_s)?,
-            )?
-            .with_offset(a.offset)?;
+                Sampling::new(a.output.ts_s, a.duration_s).map_err(flags)?,
+            )
+            .map_err(flags)?
+            .with_offset(a.offset)
+            .map_err(flags)?;
             ("triangle", "v", s.samples(), s.times_s(), &a.output)
         }
         Kind::Prbs(a) => {
             let mut s = Prbs::new(
                 a.offset,
                 a.amplitude,
-                Sampling::new(a.output.ts_s, a.duration_s)?,
-            )?
-            .with_register_bits(a.bits)?
-            .with_clock_samples(a.clock)?;
+                Sampling::new(a.output.ts_s, a.duration_s).map_err(flags)?,
+            )
+            .map_err(flags)?
+            .with_register_bits(a.bits)
+            .map_err(flags)?
+            .with_clock_samples(a.clock)
+            .map_err(flags)?;
             if let Some(seed) = a.seed {
-                s = s.with_seed(seed)?;
+                s = s.with_seed(seed).map_err(flags)?;
             }
             ("prbs", "r", s.samples(), s.times_s(), &a.output)
         }
@@ -202,8 +248,9 @@ pub fn run(args: &SignalArgs, out: &mut Out) -> Result<()> {
                 a.amplitude.unwrap_or(preset.amplitude()),
                 a.freq_hz.unwrap_or(preset.freq_hz()),
                 a.phase_rad.unwrap_or(preset.phase_rad()),
-                Sampling::new(a.output.ts_s, duration_s)?,
-            )?;
+                Sampling::new(a.output.ts_s, duration_s).map_err(flags)?,
+            )
+            .map_err(flags)?;
             ("sine", "r", s.samples(), s.times_s(), &a.output)
         }
     };
@@ -217,10 +264,12 @@ pub fn run(args: &SignalArgs, out: &mut Out) -> Result<()> {
     let (lo, hi) = min_max(&values);
     outln!(
         out,
-        "wrote {}: {kind}, {} samples, t = 0 .. {} s, {column} in [{lo}, {hi}]",
+        "wrote {}: {kind}, {} samples, t = 0 .. {} s, {column} in [{}, {}]",
         output.out.display(),
         values.len(),
-        times.last().copied().unwrap_or(0.0),
+        short(times.last().copied().unwrap_or(0.0)),
+        short(lo),
+        short(hi),
     );
     Ok(())
 }

@@ -86,7 +86,7 @@ pub enum DataError {
         /// Every column name in the header.
         found: Vec<String>,
     },
-    /// A required column name appears more than once in the header.
+    /// A column name appears more than once in the header.
     #[error("{file}:1: column '{column}' appears more than once in the header")]
     DuplicateColumn {
         /// File name.
@@ -573,6 +573,13 @@ fn parse_raw(file: &str, bytes: &[u8], spec: Option<&ColumnSpec>) -> Result<Raw,
         Some(r) => r.map_err(|e| malformed(file, &e))?,
     };
     let found: Vec<String> = header.iter().map(str::to_owned).collect();
+    // Any repeated name, wanted or not: which one is meant is unknowable.
+    if let Some(i) = (1..found.len()).find(|&i| found[..i].contains(&found[i])) {
+        return Err(DataError::DuplicateColumn {
+            file: file.to_owned(),
+            column: found[i].clone(),
+        });
+    }
 
     // (index in the row, name in the file, name in the table)
     let mut wanted: Vec<(usize, String, String)> = Vec::new();
@@ -884,6 +891,27 @@ mod tests {
             round_sig(0.30000000000000004 - 0.2, 6).to_bits(),
             0.1_f64.to_bits()
         );
+    }
+
+    #[test]
+    fn a_repeated_column_is_refused_even_when_unused() {
+        let spec = ColumnSpec::new().require("v");
+        for text in [
+            "t,v,y,y\n0,1,2,3\n0.1,1,2,3\n",
+            "t,v,v\n0,1,2\n0.1,1,2\n",
+            "t,y,y,v\n0,1,2,3\n0.1,1,2,3\n",
+        ] {
+            for spec in [spec.clone(), spec.clone().keep_all_columns()] {
+                let e = parse_measurement("run.csv", text.as_bytes(), &spec)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.starts_with("run.csv:1: column '")
+                        && e.ends_with("' appears more than once in the header"),
+                    "{text:?}: {e}"
+                );
+            }
+        }
     }
 
     #[test]

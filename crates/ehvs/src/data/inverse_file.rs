@@ -51,10 +51,31 @@ struct RawInverse {
     n: Spanned<i64>,
     c_v: Spanned<f64>,
     c_y: Spanned<f64>,
-    a_l: Spanned<[f64; 4]>,
-    a_r: Spanned<[f64; 4]>,
+    // Lists of any length, checked by `fixed` (a fixed-size array would
+    // silently drop extra values).
+    a_l: Spanned<Vec<f64>>,
+    a_r: Spanned<Vec<f64>>,
     b_q: Spanned<f64>,
-    c_g: Spanned<[f64; 3]>,
+    c_g: Spanned<Vec<f64>>,
+}
+
+/// The array `key` with exactly `N` values, or an error naming the file,
+/// line, key and both lengths.
+fn fixed<const N: usize>(
+    file: &str,
+    text: &str,
+    key: &str,
+    v: &Spanned<Vec<f64>>,
+) -> Result<[f64; N], ArtefactError> {
+    <[f64; N]>::try_from(v.get_ref().as_slice()).map_err(|_| {
+        ArtefactError::invalid(
+            file,
+            text,
+            Some(v.span().start),
+            format!("inverse.{key}"),
+            format!("{} values, expected {N}", v.get_ref().len()),
+        )
+    })
 }
 
 impl RawInverse {
@@ -102,10 +123,10 @@ impl Artefact for InversePiParams {
             n,
             c_v: *r.c_v.get_ref(),
             c_y: *r.c_y.get_ref(),
-            a_l: *r.a_l.get_ref(),
-            a_r: *r.a_r.get_ref(),
+            a_l: fixed(file, text, "a_l", &r.a_l)?,
+            a_r: fixed(file, text, "a_r", &r.a_r)?,
             b_q: *r.b_q.get_ref(),
-            c_g: *r.c_g.get_ref(),
+            c_g: fixed(file, text, "c_g", &r.c_g)?,
         };
         params.validate().map_err(|e| {
             let at = e.field().map(|f| r.span_of(f));
@@ -344,6 +365,20 @@ c_g = [13.204966, -0.866600, -0.000001]
         assert!(
             short.starts_with("inverse.toml:5: inverse.a_l: "),
             "{short}"
+        );
+        assert_eq!(short, "inverse.toml:5: inverse.a_l: 3 values, expected 4");
+        // One value too many is refused too (it used to be dropped).
+        let c_g = PAPER.lines().find(|l| l.starts_with("c_g")).unwrap();
+        let long = err(&PAPER.replace(c_g, &c_g.replace('[', "[0.5, ")));
+        assert!(
+            long.ends_with("inverse.c_g: 4 values, expected 3")
+                && long.starts_with("inverse.toml:"),
+            "{long}"
+        );
+        let long_ar = err(&PAPER.replace("a_r = [", "a_r = [1.0, 2.0, "));
+        assert!(
+            long_ar.ends_with("inverse.a_r: 6 values, expected 4"),
+            "{long_ar}"
         );
         let typed = err(&PAPER.replace("c_v = 10.0", "c_v = \"ten\""));
         assert!(

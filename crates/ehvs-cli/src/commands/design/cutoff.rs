@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use ehvs::data::csv::{ColumnSpec, read_measurement};
 use ehvs::design::cutoff::{
@@ -106,17 +106,23 @@ pub fn run(a: &CutoffArgs, out: &mut Out) -> Result<()> {
         r,
         source,
     } = error_signal(&a.data)?;
-    let spectrum = amplitude_spectrum(&e, ts)?;
+    let spectrum = amplitude_spectrum(&e, ts).with_context(|| a.data.display().to_string())?;
     let (f0, f0_from) = match (a.fundamental_hz, &r) {
         (Some(f), _) => (Some(f), "--fundamental-hz"),
-        (None, Some(r)) => (estimate_fundamental(r, ts)?, "the peak of r's spectrum"),
-        (None, None) => (estimate_fundamental(&e, ts)?, "the peak of e's spectrum"),
+        (None, Some(r)) => (
+            estimate_fundamental(r, ts).with_context(|| a.data.display().to_string())?,
+            "the peak of r's spectrum",
+        ),
+        (None, None) => (
+            estimate_fundamental(&e, ts).with_context(|| a.data.display().to_string())?,
+            "the peak of e's spectrum",
+        ),
     };
     let rule = CutoffRule {
         power_share: a.share,
         fundamental_hz: f0,
     };
-    let c = select_cutoff(&spectrum, &rule)?;
+    let c = select_cutoff(&spectrum, &rule).with_context(|| a.data.display().to_string())?;
     if a.json {
         let doc = CutoffJson {
             cutoff_hz: c.cutoff_hz,

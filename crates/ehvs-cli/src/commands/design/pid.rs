@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use ehvs::data::pid_file::write_pid_file;
 use ehvs::design::analysis::{LoopAnalysis, analyze};
@@ -76,8 +76,8 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         margin,
         ..TuningOptions::default()
     };
-    let r = tune_pid(&plant, &w, &opts)?;
-    let an = analyze(&plant, &r.gains, &w, margin)?;
+    let r = tune_pid(&plant, &w, &opts).with_context(|| format!("plant {from}"))?;
+    let an = analyze(&plant, &r.gains, &w, margin).with_context(|| format!("plant {from}"))?;
     if a.json {
         let rest = TuningJson {
             analysis: AnalysisJson::from(&an),
@@ -102,8 +102,9 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
     }
     if !r.feasible {
         bail!(
-            "specification infeasible: no stable gains found with both norms <= {} (least-violating gains shown{})",
-            1.0 - margin,
+            "plant {from}, --margin {}: specification infeasible: no stable gains found with both norms <= {} (least-violating gains shown{})",
+            crate::format::num(margin),
+            crate::format::num(1.0 - margin),
             if a.out.is_some() {
                 "; nothing written"
             } else {

@@ -77,7 +77,18 @@ pub fn run(a: &DynamicsArgs, out: &mut Out) -> Result<()> {
         .map(|p| read_measurement(p, &spec))
         .collect::<Result<_, _>>()?;
     let mut records = Vec::with_capacity(files.len());
-    for m in &files {
+    for (m, path) in files.iter().zip(&a.data) {
+        // The fit's own check would not say which of several files is flat.
+        for name in ["r", "y"] {
+            let c = column(m, name)?;
+            if c.iter().all(|x| x.to_bits() == c[0].to_bits()) {
+                anyhow::bail!(
+                    "{}: {name} is constant ({}): the experiment does not excite the model",
+                    path.display(),
+                    crate::format::num(c[0])
+                );
+            }
+        }
         records.push(DynamicsRecord {
             r: column(m, "r")?,
             y: column(m, "y")?,
@@ -94,7 +105,10 @@ pub fn run(a: &DynamicsArgs, out: &mut Out) -> Result<()> {
     if let Some(pb) = &spinner {
         pb.finish_and_clear();
     }
-    let id = id.context("identification failed")?;
+    let id = id.with_context(|| {
+        let names: Vec<_> = a.data.iter().map(|p| p.display().to_string()).collect();
+        format!("identification from --data {} failed", names.join(" "))
+    })?;
     write_plant_file(&a.out, &id.plant_file())?;
     if a.json {
         out.json(&DynamicsJson::new(&id, &a.data, &a.out), Layout::Line)
