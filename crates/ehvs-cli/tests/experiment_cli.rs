@@ -162,6 +162,7 @@ fn json_summary_names_the_run() {
 fn bad_input_is_one_line_exit_2_and_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.csv");
+    let log = dir.path().join("run.log");
     let file = |name: &str, text: &str| {
         let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
@@ -200,7 +201,7 @@ fn bad_input_is_one_line_exit_2_and_no_file() {
             "missing.csv",
         ),
         (
-            &["--signal", s(&tri), "--log", s(&out)],
+            &["--signal", s(&tri), "--log", s(&log)],
             "--log applies to a real-time run",
         ),
         (

@@ -169,7 +169,7 @@ fn signal_files_have_the_paper_defaults() {
     ]));
     assert_eq!(
         err.trim_end(),
-        "error: triangle: freq_hz = -1: must be finite and > 0"
+        "error: --freq-hz: -1: must be finite and > 0"
     );
 }
 

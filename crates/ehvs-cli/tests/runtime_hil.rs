@@ -53,7 +53,13 @@ fn hardware_in_the_loop_matches_the_simulation() {
         let addr = server.addr.to_string();
         let out = ehvs_run(addr, &inv, &pid)
             .args(SCENARIO)
-            .args(["--time-scale", "10", "--log", log.to_str().unwrap()])
+            .args([
+                "--time-scale",
+                "10",
+                "--force",
+                "--log",
+                log.to_str().unwrap(),
+            ])
             .output()
             .unwrap();
         success_stdout(&out)

@@ -563,15 +563,15 @@ fn parse_raw(file: &str, bytes: &[u8], spec: Option<&ColumnSpec>) -> Result<Raw,
         .flexible(true)
         .trim(csv::Trim::All)
         .from_reader(bytes);
-    let mut records = reader.records();
-    let header = match records.next() {
-        None => {
-            return Err(DataError::Empty {
-                file: file.to_owned(),
-            });
-        }
-        Some(r) => r.map_err(|e| malformed(file, &e))?,
-    };
+    let mut header = csv::StringRecord::new();
+    if !reader
+        .read_record(&mut header)
+        .map_err(|e| malformed(file, &e))?
+    {
+        return Err(DataError::Empty {
+            file: file.to_owned(),
+        });
+    }
     let found: Vec<String> = header.iter().map(str::to_owned).collect();
     // Any repeated name, wanted or not: which one is meant is unknowable.
     if let Some(i) = (1..found.len()).find(|&i| found[..i].contains(&found[i])) {
@@ -639,8 +639,12 @@ fn parse_raw(file: &str, bytes: &[u8], spec: Option<&ColumnSpec>) -> Result<Raw,
 
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
     let mut lines = Vec::new();
-    for record in records {
-        let record = record.map_err(|e| malformed(file, &e))?;
+    // One record reused for every row (no allocation per row).
+    let mut record = csv::StringRecord::new();
+    while reader
+        .read_record(&mut record)
+        .map_err(|e| malformed(file, &e))?
+    {
         let line = record.position().map_or(0, csv::Position::line);
         if record.len() != found.len() {
             return Err(DataError::RaggedRow {
