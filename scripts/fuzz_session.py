@@ -173,7 +173,8 @@ def check(args, code, err, cwd):
         files = [a for a in args if not a.startswith("-") and "." in a]
         if "--" not in err and not any(f in err for f in files):
             problems.append("message names no file or flag: " + err.strip()[:200])
-        if re.search(r"\d{18,}", err.replace(".", "")):
+        # `{}` of a huge or tiny f64: tens to hundreds of digits.
+        if re.search(r"\d[\d.]{24,}", err):
             problems.append("long number: " + err.strip()[:200])
     return problems
 

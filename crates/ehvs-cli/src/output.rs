@@ -62,9 +62,14 @@ impl Out {
         Self::default()
     }
 
-    /// Writes one line.
+    /// Writes one line of text for a person, its numbers of hundreds of
+    /// digits shortened ([`short_numbers`]).
     pub fn line(&mut self, args: fmt::Arguments<'_>) {
-        self.write(|o| o.write_fmt(args).and_then(|()| o.write_all(b"\n")));
+        let text = short_numbers(&args.to_string());
+        self.write(|o| {
+            o.write_all(text.as_bytes())
+                .and_then(|()| o.write_all(b"\n"))
+        });
     }
 
     /// Writes bytes as they are (a generated script or manual page).
@@ -111,7 +116,10 @@ impl Out {
             Layout::Line => serde_json::to_string(doc)?,
             Layout::Pretty => serde_json::to_string_pretty(doc)?,
         };
-        outln!(self, "{text}");
+        self.write(|o| {
+            o.write_all(text.as_bytes())
+                .and_then(|()| o.write_all(b"\n"))
+        });
         Ok(())
     }
 
@@ -167,10 +175,11 @@ fn one_line(e: &anyhow::Error) -> String {
     short_numbers(&format!("{e:#}"))
 }
 
-/// Every decimal number of more than 17 significant digits' length in
-/// `text` (only `{}` of a huge or tiny f64 prints one: a shortest
-/// round-trip form never needs more) rewritten in its shortest round-trip
-/// form with an exponent (`1e300`, `5e-301`); the value is unchanged.
+/// Every decimal number in `text` that only `{}` of a huge or tiny f64
+/// prints (more than 17 digits with a decimal point: a shortest round-trip
+/// form never needs more; or more than 20 digits, longer than any u64)
+/// rewritten in its shortest round-trip form with an exponent (`1e300`,
+/// `5e-301`); the value is unchanged, integers such as a u64 seed are kept.
 pub fn short_numbers(text: &str) -> String {
     let b = text.as_bytes();
     let mut out = String::with_capacity(text.len());
@@ -197,7 +206,9 @@ pub fn short_numbers(text: &str) -> String {
         let digits = token.bytes().filter(u8::is_ascii_digit).count();
         let plain = j == b.len() || !is_word(b[j]);
         match token.parse::<f64>() {
-            Ok(x) if digits > 17 && plain => out.push_str(&crate::format::num(x)),
+            Ok(x) if plain && (digits > 20 || (digits > 17 && token.contains('.'))) => {
+                out.push_str(&crate::format::num(x));
+            }
             _ => out.push_str(token),
         }
         i = j;
@@ -296,8 +307,7 @@ mod tests {
             )),
             "freq_hz = 1e300: at or above 5 Hz of ts = 1e-300 s"
         );
-        let kept =
-            "x.csv:12: v = 30.000000000000004 V, 1e308, item 3 of 4, a_l[1], 12345678901234567";
+        let kept = "x.csv:12: v = 30.000000000000004 V, 1e308, a_l[1], 123456789012345678, seed 18446744073709551615";
         assert_eq!(short_numbers(kept), kept);
         assert_eq!(short_numbers("−ü 5"), "−ü 5");
     }

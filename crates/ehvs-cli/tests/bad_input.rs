@@ -64,6 +64,12 @@ fn files(dir: &Path) {
         format!("{}", (i % 50) as f64 / 10.0)
     });
     csv(dir, "dup_col.csv", "t,v,y,y", 100, |i| format!("{i},1,2"));
+    // A flat rising branch (a_l's first value 0): the feedforward slope is 0.
+    fs::write(
+        dir.join("flat_inverse.toml"),
+        INVERSE.replace("a_l = [0.461584", "a_l = [0"),
+    )
+    .unwrap();
 }
 
 /// Status 2, and the message names a
@@ -112,6 +118,13 @@ fn every_refusal_names_its_source() {
         ],
         &["design", "cutoff", "--data", "flat_e.csv"],
         &["design", "pid", "--num", "1", "--den", "1", "-1"],
+        &[
+            "simulate",
+            "--inverse",
+            "flat_inverse.toml",
+            "--duration",
+            "5",
+        ],
         // Sampling and signal parameters.
         &[
             "analyze", "--kp", "1", "--ki", "1", "--kd", "0", "--ts", "1e300",

@@ -100,7 +100,15 @@ fn integrator_flag() {
     assert!(f(&b, "envelope_switches") > 2.0 * f(&t, "envelope_switches"));
     let fe = json(&["--structure", "cascade", "--integrator", "forward-euler"]);
     assert_eq!(fe["integrator"], "forward-euler");
-    assert_bad(&["--integrator", "trapezoid"], "--integrator");
+    // clap's whole message: the possible values, and the subcommand's help.
+    let o = ehvs(&["--integrator", "trapezoid"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--integrator") && e.contains("possible values: tustin"),
+        "{e}"
+    );
+    assert!(e.contains("try 'ehvs simulate --help'"), "{e}");
 }
 
 #[test]

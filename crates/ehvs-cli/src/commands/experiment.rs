@@ -356,7 +356,9 @@ impl Run<'_> {
             Mode::OpenLoop => run_session(addr, self.ts_s, rt, &mut OpenLoop, x, |_| ())?,
             Mode::Compensated => {
                 let spec = ControllerSpec::feedforward(self.inverse);
-                let (mut c, _) = spec.build(self.ts_s, COMMAND_FULL_SCALE_V, min_max(x))?;
+                let (mut c, _) = spec
+                    .build(self.ts_s, COMMAND_FULL_SCALE_V, min_max(x))
+                    .map_err(|e| anyhow!(e).context("--inverse"))?;
                 run_session(addr, self.ts_s, rt, &mut c, x, |_| ())?
             }
         };

@@ -20,7 +20,7 @@
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use ehvs::data::inverse_file::read_inverse_file;
 use ehvs::data::pid_file::read_pid_file;
@@ -96,7 +96,15 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
         integrator: args.integrator.into(),
         kv_v_per_lpm: None,
     };
-    let (mut controller, _kv) = spec.build(ts, COMMAND_FULL_SCALE_V, min_max(&y_d))?;
+    let (mut controller, _kv) = spec
+        .build(ts, COMMAND_FULL_SCALE_V, min_max(&y_d))
+        .with_context(|| {
+            format!(
+                "--inverse {}, --pid {}",
+                args.inverse.display(),
+                args.pid.display()
+            )
+        })?;
     run_session(
         args.modbus,
         ts,

@@ -21,7 +21,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use ehvs::core::pid::PidGains;
 use ehvs::data::inverse_file::read_inverse_file;
@@ -108,6 +108,19 @@ struct SimulateJson<'a> {
     disturbance_recovery_s: Option<Option<f64>>,
 }
 
+/// Where the controller came from, for an error of the run.
+fn controller_source(args: &SimulateArgs) -> String {
+    let file = |flag: &str, p: &Option<std::path::PathBuf>, default: &str| match p {
+        Some(p) => format!("{flag} {}", p.display()),
+        None => format!("{default} (no {flag})"),
+    };
+    format!(
+        "{}, {}",
+        file("--inverse", &args.inverse, "the built-in inverse"),
+        file("--pid", &args.pid, "the paper's gains")
+    )
+}
+
 /// Runs `ehvs simulate`.
 ///
 /// # Errors
@@ -154,7 +167,8 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
         integrator: args.integrator.into(),
         kv_v_per_lpm: args.kv,
     };
-    let result = run_reference(&y_d, &rig, &spec, seed, &MetricsConfig::default())?;
+    let result = run_reference(&y_d, &rig, &spec, seed, &MetricsConfig::default())
+        .with_context(|| controller_source(args))?;
     if let Some(path) = &args.out {
         result.run.write_csv(path)?;
     }
