@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use ehvs::core::pid::{Integrator, PidGains};
 use ehvs::data::controller_file::read_controller_file;
@@ -201,7 +201,11 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
     let integrator = controller
         .as_ref()
         .map_or(Integrator::Tustin, |c| c.integrator);
-    let an = analyze(&plant, &gains, &w, margin)?;
+    let src = || match &a.pid {
+        Some(p) => format!("gains of --pid {}, plant {from}", p.display()),
+        None => format!("gains --kp/--ki/--kd, plant {from}"),
+    };
+    let an = analyze(&plant, &gains, &w, margin).with_context(src)?;
     if a.delay_samples > MAX_DELAY_SAMPLES {
         bail!(
             "--delay-samples: {}: must be at most {MAX_DELAY_SAMPLES}",
@@ -214,11 +218,13 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         integrator,
         ..SampledSpec::new(ts)
     };
-    let sd = sampled_data_check_spec(&plant, &gains, spec, &an)?;
-    let sc = sampled_check(&plant, &gains, &w, spec, margin)?;
+    let sd = sampled_data_check_spec(&plant, &gains, spec, &an)
+        .with_context(|| format!("--ts/--tau-f, {}", src()))?;
+    let sc = sampled_check(&plant, &gains, &w, spec, margin)
+        .with_context(|| format!("--ts/--tau-f, {}", src()))?;
     let robust = if a.robust {
         let set = ModelSet::with_candidates(plant.clone(), &candidates).with_sampled(Some(spec));
-        Some(certify(&set, &gains, &w, margin)?)
+        Some(certify(&set, &gains, &w, margin).with_context(src)?)
     } else {
         None
     };

@@ -85,6 +85,13 @@ pub struct RunArgs {
 /// cannot be written, or a safe command that could not be written at exit,
 /// as one line.
 pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--inverse", &args.inverse)
+        .input("--pid", &args.pid)
+        .input("--device", &args.realtime.device)
+        .input("--reference", &args.reference.reference)
+        .log("--log", &args.realtime.log, args.realtime.force)
+        .check()?;
     let file = read_controller_file(&args.pid)?;
     let pid_name = args.pid.display();
     let default = Scenario::section5_tracking();
@@ -126,7 +133,7 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
     }
     let (mut controller, kv) = spec
         .build(ts, COMMAND_FULL_SCALE_V, &y_d)
-        .with_context(|| format!("controller of {pid_name}"))?;
+        .with_context(|| format!("--inverse {}, --pid {pid_name}", args.inverse.display()))?;
     let structure_name = spec.structure.as_str();
     let target = match (&args.modbus, &args.realtime.device) {
         (_, Some(path)) => Target::Device(path),

@@ -4,12 +4,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
 use clap::{Args, Subcommand, ValueEnum};
 use ehvs::data::csv::write_csv;
-use ehvs::signal::{Prbs, Sampling, Signal, SignalSpec, Sine, Triangle, min_max};
+use ehvs::signal::{Prbs, Sampling, Signal, SignalError, SignalSpec, Sine, Triangle, min_max};
 
 use crate::args::{number, whole};
+use crate::format::{num, short};
 use crate::output::{Out, outln};
 
 /// Arguments of `ehvs signal`.
@@ -42,7 +43,7 @@ struct Output {
     #[arg(long, value_name = "NAME")]
     column: Option<String>,
     /// Sample time, s.
-    #[arg(long, value_name = "S", default_value_t = Sampling::PAPER_TS_S, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long = "ts", alias = "ts-s", value_name = "S", default_value_t = Sampling::PAPER_TS_S, allow_negative_numbers = true, value_parser = number)]
     ts_s: f64,
 }
 
@@ -65,7 +66,8 @@ struct TriangleArgs {
     offset: f64,
     /// Duration, s (both ends sampled).
     #[arg(
-        long,
+        long = "duration",
+        alias = "duration-s",
         value_name = "S",
         default_value_t = 100.0,
         allow_negative_numbers = true,
@@ -97,7 +99,8 @@ struct PrbsArgs {
     seed: Option<u32>,
     /// Duration, s (both ends sampled).
     #[arg(
-        long,
+        long = "duration",
+        alias = "duration-s",
         value_name = "S",
         default_value_t = 25.0,
         allow_negative_numbers = true,
@@ -135,7 +138,7 @@ struct SineArgs {
     #[arg(long, value_name = "RAD", value_parser = parse_phase, allow_hyphen_values = true)]
     phase_rad: Option<f64>,
     /// Duration, s (preset: 40 or 30).
-    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = number)]
+    #[arg(long = "duration", alias = "duration-s", value_name = "S", allow_negative_numbers = true, value_parser = number)]
     duration_s: Option<f64>,
     #[command(flatten)]
     output: Output,
@@ -161,6 +164,46 @@ fn parse_prbs_seed(text: &str) -> Result<u32, String> {
     }
 }
 
+/// A rejected parameter in the words of the flags (`--freq-hz: 1e308: at
+/// or above …`), the library naming its spec field.
+fn flags(e: SignalError) -> anyhow::Error {
+    let flag = |field: &str| format!("--{}", field.replace('_', "-"));
+    match e {
+        SignalError::InvalidParameter {
+            field,
+            value,
+            requirement,
+            ..
+        } => anyhow!("{}: {}: must be {requirement}", flag(field), num(value)),
+        SignalError::InvalidInteger {
+            field,
+            value,
+            requirement,
+            ..
+        } => anyhow!("{}: {value}: must be {requirement}", flag(field)),
+        SignalError::AboveNyquist {
+            freq_hz,
+            nyquist_hz,
+            ts_s,
+            ..
+        } => anyhow!(
+            "--freq-hz: {}: at or above the Nyquist frequency {} Hz of --ts {} s",
+            num(freq_hz),
+            num(nyquist_hz),
+            num(ts_s)
+        ),
+        SignalError::InvalidSampling {
+            ts_s,
+            duration_s,
+            reason,
+        } => anyhow!(
+            "--ts {} s, --duration {} s: {reason}",
+            num(ts_s),
+            num(duration_s)
+        ),
+    }
+}
+
 /// Runs `ehvs signal`.
 ///
 /// # Errors
@@ -171,21 +214,26 @@ pub fn run(args: &SignalArgs, out: &mut Out) -> Result<()> {
             let s = Triangle::new(
                 a.freq_hz,
                 a.amplitude,
-                Sampling::new(a.output.ts_s, a.duration_s)?,
-            )?
-            .with_offset(a.offset)?;
+                Sampling::new(a.output.ts_s, a.duration_s).map_err(flags)?,
+            )
+            .map_err(flags)?
+            .with_offset(a.offset)
+            .map_err(flags)?;
             ("triangle", "v", s.samples(), s.times_s(), &a.output)
         }
         Kind::Prbs(a) => {
             let mut s = Prbs::new(
                 a.offset,
                 a.amplitude,
-                Sampling::new(a.output.ts_s, a.duration_s)?,
-            )?
-            .with_register_bits(a.bits)?
-            .with_clock_samples(a.clock)?;
+                Sampling::new(a.output.ts_s, a.duration_s).map_err(flags)?,
+            )
+            .map_err(flags)?
+            .with_register_bits(a.bits)
+            .map_err(flags)?
+            .with_clock_samples(a.clock)
+            .map_err(flags)?;
             if let Some(seed) = a.seed {
-                s = s.with_seed(seed)?;
+                s = s.with_seed(seed).map_err(flags)?;
             }
             ("prbs", "r", s.samples(), s.times_s(), &a.output)
         }
@@ -200,21 +248,28 @@ pub fn run(args: &SignalArgs, out: &mut Out) -> Result<()> {
                 a.amplitude.unwrap_or(preset.amplitude()),
                 a.freq_hz.unwrap_or(preset.freq_hz()),
                 a.phase_rad.unwrap_or(preset.phase_rad()),
-                Sampling::new(a.output.ts_s, duration_s)?,
-            )?;
+                Sampling::new(a.output.ts_s, duration_s).map_err(flags)?,
+            )
+            .map_err(flags)?;
             ("sine", "r", s.samples(), s.times_s(), &a.output)
         }
     };
+    crate::paths::Files::new()
+        .output("--out", &output.out)
+        .clean_on_signals(true)
+        .check()?;
     let column = output.column.as_deref().unwrap_or(default_column);
     write_csv(&output.out, &[("t", &times), (column, &values)])
         .with_context(|| format!("writing the {kind} signal"))?;
     let (lo, hi) = min_max(&values);
     outln!(
         out,
-        "wrote {}: {kind}, {} samples, t = 0 .. {} s, {column} in [{lo}, {hi}]",
+        "wrote {}: {kind}, {} samples, t = 0 .. {} s, {column} in [{}, {}]",
         output.out.display(),
         values.len(),
-        times.last().copied().unwrap_or(0.0),
+        short(times.last().copied().unwrap_or(0.0)),
+        short(lo),
+        short(hi),
     );
     Ok(())
 }

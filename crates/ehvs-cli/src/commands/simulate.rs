@@ -110,11 +110,32 @@ struct SimulateJson<'a> {
     disturbance_recovery_s: Option<Option<f64>>,
 }
 
+/// Where the controller came from, for an error of the run.
+fn controller_source(args: &SimulateArgs) -> String {
+    let file = |flag: &str, p: &Option<std::path::PathBuf>, default: &str| match p {
+        Some(p) => format!("{flag} {}", p.display()),
+        None => format!("{default} (no {flag})"),
+    };
+    format!(
+        "{}, {}",
+        file("--inverse", &args.inverse, "the built-in inverse"),
+        file("--pid", &args.pid, "the paper's gains")
+    )
+}
+
 /// Runs `ehvs simulate`.
 ///
 /// # Errors
 /// Any bad file, flag value or run, as one line.
 pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--rig", &args.rig.rig)
+        .input("--inverse", &args.inverse)
+        .input("--pid", &args.pid)
+        .input("--reference", &args.reference.reference)
+        .output("--out", &args.out)
+        .clean_on_signals(true)
+        .check()?;
     let controller = match &args.pid {
         Some(path) => Some(read_controller_file(path)?),
         None => None,
@@ -173,7 +194,8 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
         spec.tau_f_s = from_file.tau_f_s;
         spec.anti_windup = from_file.anti_windup;
     }
-    let result = run_reference(&y_d, &rig, &spec, seed, &MetricsConfig::default())?;
+    let result = run_reference(&y_d, &rig, &spec, seed, &MetricsConfig::default())
+        .with_context(|| controller_source(args))?;
     if let Some(path) = &args.out {
         result.run.write_csv(path)?;
     }

@@ -86,7 +86,7 @@ pub enum DataError {
         /// Every column name in the header.
         found: Vec<String>,
     },
-    /// A required column name appears more than once in the header.
+    /// A column name appears more than once in the header.
     #[error("{file}:1: column '{column}' appears more than once in the header")]
     DuplicateColumn {
         /// File name.
@@ -563,16 +563,23 @@ fn parse_raw(file: &str, bytes: &[u8], spec: Option<&ColumnSpec>) -> Result<Raw,
         .flexible(true)
         .trim(csv::Trim::All)
         .from_reader(bytes);
-    let mut records = reader.records();
-    let header = match records.next() {
-        None => {
-            return Err(DataError::Empty {
-                file: file.to_owned(),
-            });
-        }
-        Some(r) => r.map_err(|e| malformed(file, &e))?,
-    };
+    let mut header = csv::StringRecord::new();
+    if !reader
+        .read_record(&mut header)
+        .map_err(|e| malformed(file, &e))?
+    {
+        return Err(DataError::Empty {
+            file: file.to_owned(),
+        });
+    }
     let found: Vec<String> = header.iter().map(str::to_owned).collect();
+    // Any repeated name, wanted or not: which one is meant is unknowable.
+    if let Some(i) = (1..found.len()).find(|&i| found[..i].contains(&found[i])) {
+        return Err(DataError::DuplicateColumn {
+            file: file.to_owned(),
+            column: found[i].clone(),
+        });
+    }
 
     // (index in the row, name in the file, name in the table)
     let mut wanted: Vec<(usize, String, String)> = Vec::new();
@@ -632,8 +639,12 @@ fn parse_raw(file: &str, bytes: &[u8], spec: Option<&ColumnSpec>) -> Result<Raw,
 
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
     let mut lines = Vec::new();
-    for record in records {
-        let record = record.map_err(|e| malformed(file, &e))?;
+    // One record reused for every row (no allocation per row).
+    let mut record = csv::StringRecord::new();
+    while reader
+        .read_record(&mut record)
+        .map_err(|e| malformed(file, &e))?
+    {
         let line = record.position().map_or(0, csv::Position::line);
         if record.len() != found.len() {
             return Err(DataError::RaggedRow {
@@ -884,6 +895,27 @@ mod tests {
             round_sig(0.30000000000000004 - 0.2, 6).to_bits(),
             0.1_f64.to_bits()
         );
+    }
+
+    #[test]
+    fn a_repeated_column_is_refused_even_when_unused() {
+        let spec = ColumnSpec::new().require("v");
+        for text in [
+            "t,v,y,y\n0,1,2,3\n0.1,1,2,3\n",
+            "t,v,v\n0,1,2\n0.1,1,2\n",
+            "t,y,y,v\n0,1,2,3\n0.1,1,2,3\n",
+        ] {
+            for spec in [spec.clone(), spec.clone().keep_all_columns()] {
+                let e = parse_measurement("run.csv", text.as_bytes(), &spec)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.starts_with("run.csv:1: column '")
+                        && e.ends_with("' appears more than once in the header"),
+                    "{text:?}: {e}"
+                );
+            }
+        }
     }
 
     #[test]

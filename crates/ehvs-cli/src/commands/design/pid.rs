@@ -11,7 +11,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use ehvs::data::controller_file::{
     Certificate, CertifiedModel, ControllerFile, write_controller_file,
@@ -312,6 +312,11 @@ fn next_flags(a: &PidArgs) -> String {
 
 /// Runs `ehvs design pid`.
 pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
+    crate::paths::Files::new()
+        .input("--plant", a.plant.file())
+        .output("--out", &a.out)
+        .clean_on_signals(true)
+        .check()?;
     if a.ts.is_some() || a.robust {
         return run_robust(a, out);
     }
@@ -323,8 +328,8 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         margin,
         ..TuningOptions::default()
     };
-    let r = tune_pid(&plant, &w, &opts)?;
-    let an = analyze(&plant, &r.gains, &w, margin)?;
+    let r = tune_pid(&plant, &w, &opts).with_context(|| format!("plant {from}"))?;
+    let an = analyze(&plant, &r.gains, &w, margin).with_context(|| format!("plant {from}"))?;
     let diag = if r.feasible {
         None
     } else {
@@ -333,7 +338,10 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
             margin,
             ..RobustOptions::default()
         };
-        Some(diagnosis(&ModelSet::nominal(plant.clone()), &w, &ro)?)
+        Some(
+            diagnosis(&ModelSet::nominal(plant.clone()), &w, &ro)
+                .with_context(|| format!("plant {from}"))?,
+        )
     };
     let next = next_flags(a);
     if a.json {
@@ -366,8 +374,9 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
     }
     if let Some(d) = &diag {
         bail!(
-            "specification infeasible: no stable gains found with both norms <= {}; min-max gamma* = {} (ways out shown{})",
-            1.0 - margin,
+            "plant {from}, --margin {}: specification infeasible: no stable gains found with both norms <= {}; min-max gamma* = {} (ways out shown{})",
+            crate::format::num(margin),
+            crate::format::num(1.0 - margin),
             sig(d.diag.min_max.certificate.gamma_upper_bound, 10),
             if a.out.is_some() {
                 "; nothing written"
