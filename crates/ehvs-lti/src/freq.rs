@@ -36,12 +36,26 @@ pub fn log_grid(lo: f64, hi: f64, points: usize) -> Vec<f64> {
     }
 }
 
+/// Most points [`log_grid_per_decade`] returns: a caller's `per_decade`
+/// never turns into an unbounded allocation.
+pub const MAX_GRID_POINTS: usize = 1 << 20;
+
 /// The [`log_grid`] from `lo` to `hi` with at least `per_decade` points per
-/// decade: `⌈decades·per_decade⌉ + 1` points (at least 2).
+/// decade: `⌈decades·per_decade⌉ + 1` points (at least 2, at most
+/// [`MAX_GRID_POINTS`], thinned evenly if the range asks for more).
+/// Outside the domain (`lo` or `hi` not finite and `> 0`, or `lo > hi`)
+/// the grid is empty: callers must treat an empty grid as "no range".
 #[must_use]
 pub fn log_grid_per_decade(lo: f64, hi: f64, per_decade: usize) -> Vec<f64> {
+    let in_domain = lo > 0.0 && lo.is_finite() && hi.is_finite() && lo <= hi;
+    if !in_domain {
+        return Vec::new();
+    }
     let decades = hi.log10() - lo.log10();
-    let intervals = ((decades * per_decade as f64).ceil() as usize).max(1);
+    // The float-to-int cast saturates; the cap keeps `+ 1` and the
+    // allocation bounded.
+    let wanted = (decades * per_decade as f64).ceil() as usize;
+    let intervals = wanted.clamp(1, MAX_GRID_POINTS - 1);
     log_grid(lo, hi, intervals + 1)
 }
 
@@ -109,6 +123,23 @@ fn arg_deg(z: Complex64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_grid_per_decade_is_bounded_and_empty_outside_its_domain() {
+        // An infinite end (a plant corner at 1e308 times 1e3) used to ask
+        // for usize::MAX + 1 points.
+        for (lo, hi) in [
+            (1e-3, f64::INFINITY),
+            (0.0, 1.0),
+            (f64::NAN, 1.0),
+            (2.0, 1.0),
+        ] {
+            assert!(log_grid_per_decade(lo, hi, 20).is_empty(), "{lo} {hi}");
+        }
+        let w = log_grid_per_decade(f64::MIN_POSITIVE, f64::MAX, usize::MAX);
+        assert_eq!(w.len(), MAX_GRID_POINTS);
+        assert_eq!(log_grid_per_decade(1.0, 100.0, 3).len(), 7);
+    }
 
     #[test]
     fn log_grid_endpoints() {

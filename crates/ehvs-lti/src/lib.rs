@@ -72,7 +72,7 @@ pub mod tf;
 pub use c2d::{C2dMethod, Discretize, c2d};
 pub use eig::{EigSolver, Eigenvalues, eigenvalues, eigenvalues_detailed};
 pub use error::LtiError;
-pub use freq::{BodeData, bode, log_grid, log_grid_per_decade};
+pub use freq::{BodeData, MAX_GRID_POINTS, bode, log_grid, log_grid_per_decade};
 pub use hinf::{HinfNorm, HinfOptions, HinfStop, hinf_norm, hinf_norm_tf, linf_norm, linf_norm_tf};
 pub use margins::{Margins, margins};
 pub use nalgebra::DMatrix;

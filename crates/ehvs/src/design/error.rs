@@ -81,6 +81,22 @@ pub enum DesignError {
         /// The largest |W_T(jω)| seen.
         max_wt_abs: f64,
     },
+    /// The plant's corner frequencies (with the weights' and the design
+    /// range's three decades either side) leave the finite doubles, so the
+    /// frequency grid of the gain bounds cannot be built.
+    #[error(
+        "plant num = {num:?}, den = {den:?}: its poles and zeros put the design range at [{lo_rad_s:e}, {hi_rad_s:e}] rad/s, outside double precision, so the PID gain bounds cannot be derived (rescale the plant's units)"
+    )]
+    PlantOutOfRange {
+        /// Plant numerator, highest power first.
+        num: Vec<f64>,
+        /// Plant denominator, highest power first.
+        den: Vec<f64>,
+        /// Lower end of the design range, rad/s.
+        lo_rad_s: f64,
+        /// Upper end of the design range, rad/s.
+        hi_rad_s: f64,
+    },
     /// User-given gain bounds are unusable.
     #[error("gain bounds for {name} are [{lower}, {upper}]: need finite lower <= upper")]
     InvalidGainBounds {

@@ -58,6 +58,11 @@ use super::weights::Weights;
 /// Points per decade of the grid of step 1.
 pub const GRID_PER_DECADE: usize = 20;
 
+/// Most points of the grid of step 1 (its pair loop is quadratic). A wider
+/// range gets fewer points per decade: any set of frequencies gives valid
+/// necessary conditions, only less tight ones.
+pub const MAX_GRID_POINTS: usize = 2000;
+
 /// Box bounds `[lower, upper]` of `kp`, `ki`, `kd`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct GainBounds {
@@ -105,6 +110,8 @@ impl GainBounds {
 ///
 /// # Errors
 /// [`DesignError::InvalidPlant`] for a plant with a zero at `s = 0`;
+/// [`DesignError::PlantOutOfRange`] if the plant's corner frequencies put
+/// the design range outside the finite doubles;
 /// [`DesignError::UnboundedGains`] if `|W_T(jω)| <= gamma` everywhere;
 /// [`DesignError::Lti`] if the plant's poles cannot be computed.
 pub fn derive_gain_bounds(plant: &Tf, w: &Weights, gamma: f64) -> Result<GainBounds, DesignError> {
@@ -117,7 +124,21 @@ pub fn derive_gain_bounds(plant: &Tf, w: &Weights, gamma: f64) -> Result<GainBou
         });
     }
     let (lo, hi) = design_range(plant, w);
-    let grid = log_grid_per_decade(lo, hi, GRID_PER_DECADE);
+    let out_of_range = || DesignError::PlantOutOfRange {
+        num: n.to_vec(),
+        den: d.to_vec(),
+        lo_rad_s: lo,
+        hi_rad_s: hi,
+    };
+    if !(lo > 0.0 && hi.is_finite() && lo < hi) {
+        return Err(out_of_range());
+    }
+    let decades = (hi / lo).log10();
+    let per_decade = GRID_PER_DECADE.min(((MAX_GRID_POINTS - 1) as f64 / decades).floor() as usize);
+    if per_decade == 0 {
+        return Err(out_of_range());
+    }
+    let grid = log_grid_per_decade(lo, hi, per_decade);
     // (ω, κ(ω)) where |W_T| exceeds γ and P(jω) ≠ 0.
     let mut pts: Vec<(f64, f64)> = Vec::new();
     let mut max_wt: f64 = 0.0;
@@ -248,6 +269,35 @@ mod tests {
             derive_gain_bounds(&p, &w, 1.0),
             Err(DesignError::UnboundedGains { .. })
         ));
+    }
+
+    #[test]
+    fn extreme_plants_give_an_error_naming_the_plant() {
+        // The examples: a corner at 1e308 rad/s puts the design
+        // range's upper end (three decades above) at infinity.
+        let w = Weights::paper();
+        for (num, den) in [
+            (vec![1.0, 1e308], vec![1.0, 1.0]),
+            (vec![1.0], vec![1.0, 1e308]),
+            (vec![20.97, 1e308], vec![1.0, 22.16, 13.74]),
+        ] {
+            let p = Tf::new(num.clone(), den).unwrap();
+            let e = derive_gain_bounds(&p, &w, 1.0).unwrap_err();
+            assert!(
+                matches!(e, DesignError::PlantOutOfRange { .. }),
+                "{num:?}: {e}"
+            );
+            assert!(e.to_string().contains("1e308"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_wide_but_finite_plant_gets_a_bounded_grid() {
+        // Corners from 1e-150 to 1e150 rad/s: 306 decades, thinned to
+        // MAX_GRID_POINTS; the box stays valid.
+        let p = Tf::new([1.0, 1e150], [1e150, 1.0]).unwrap();
+        let b = derive_gain_bounds(&p, &Weights::paper(), 1.0).unwrap();
+        b.validate().unwrap();
     }
 
     #[test]
