@@ -13,7 +13,7 @@
 //! are scaled by the geometric mean of the pole magnitudes first, as in the
 //! H∞ norm.
 
-use crate::hinf::{ScaledSiso, nu_to_rad_s};
+use crate::hinf::{ScaledSiso, nu_to_rad_s, scale2};
 use crate::poly::{Poly, abs2_in_x, even_odd_in_x, mul_coeffs};
 use crate::{LtiError, Tf};
 
@@ -67,7 +67,15 @@ fn nonneg_real_roots(asc: &[f64]) -> Result<Vec<f64>, LtiError> {
 pub fn margins(l: &Tf) -> Result<Margins, LtiError> {
     let num = l.num().coeffs();
     let den = l.den().coeffs();
-    let ScaledSiso { ns, ds, sigma, .. } = ScaledSiso::new(num, den, l.dt(), &l.poles()?);
+    let ScaledSiso {
+        ns,
+        ds,
+        sigma,
+        gain_log2,
+        ..
+    } = ScaledSiso::new(num, den, l.dt(), &l.poles()?);
+    // |L| = 1 needs the gain the normalisation took out.
+    let ns: Vec<f64> = ns.iter().map(|&v| scale2(v, gain_log2)).collect();
     let to_rad_s = |nu: f64| nu_to_rad_s(sigma, l.dt(), nu);
 
     // Gain crossovers.

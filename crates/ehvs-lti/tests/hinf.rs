@@ -452,3 +452,78 @@ proptest! {
         prop_assert!(rel(nd.value, n.value) < 1e-9, "discrete {} vs {}", nd.value, n.value);
     }
 }
+
+/// Issue 18: `G(s/α)` for `G = 1/(s² + 0.2s + 1)` with α = 1e-100
+/// (closed form: the peak of a second-order lag is `1/(2ζ√(1−ζ²))`, here
+/// ζ = 0.1, at `ω = α·√(1 − 2ζ²)`), and `1/(s + 1)` written with
+/// coefficients near 1e160 (norm 1 at ω = 0). The first gave 5.01886
+/// (the squares |D|² underflowed), the second an error (they overflowed).
+#[test]
+fn extreme_frequency_and_coefficient_scales() {
+    let z = 0.1_f64;
+    let want = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
+    let g = Tf::new([1e-200], [1.0, 2e-101, 1e-200]).unwrap();
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    assert!(rel(n.value, want) < REL_GOAL, "{} vs {want}", n.value);
+    let w_peak = 1e-100 * (1.0 - 2.0 * z * z).sqrt();
+    assert!(rel(n.peak_rad_s, w_peak) < 1e-7, "{}", n.peak_rad_s);
+    let g = Tf::new([1e160, 2e160], [1e160, 3e160, 2e160]).unwrap();
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    assert!(rel(n.value, 1.0) < REL_GOAL, "{}", n.value);
+    assert_eq!(n.peak_rad_s, 0.0);
+    // Discrete: 0.1/(z − 0.9) (norm 1 at ω = 0) with every coefficient
+    // times 1e300.
+    let g = Tf::discrete([0.1e300], [1e300, -0.9e300], 0.01).unwrap();
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    assert!(rel(n.value, 1.0) < REL_GOAL, "{}", n.value);
+}
+
+/// `g` with every coefficient times `β` (the same function) and with
+/// frequency scaled by `α`: `G(s/α)` written as the issue's example is,
+/// the coefficient of `sᵏ` times `α^(n−k)` (`n` the degree of the
+/// denominator, whose leading coefficient thus stays as it was), each
+/// rounded to the nearest double.
+fn rescaled(g: &Tf, alpha: f64, beta: f64) -> Tf {
+    let n = g.den().degree() as i32;
+    let f = |c: &[f64]| -> Vec<f64> {
+        let m = (c.len() - 1) as i32;
+        c.iter()
+            .enumerate()
+            .map(|(i, &v)| v * beta * alpha.powi(n - (m - i as i32)))
+            .collect()
+    };
+    Tf::new(f(g.num().coeffs()), f(g.den().coeffs())).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0xE45C_0018), failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Issue 18: ‖G(s/α)‖∞ = ‖G‖∞ for frequency scales α as far as the
+    /// coefficients stay within about 1e±260, the peak moves to α·ω*.
+    #[test]
+    fn norm_is_invariant_under_frequency_scaling(g in stable_tf(), t in -1.0f64..1.0) {
+        let n = hinf_norm_tf(&g, &opts()).unwrap();
+        let deg = g.den().degree().max(1) as f64;
+        let alpha = 10f64.powf(t * 240.0 / deg);
+        let s = hinf_norm_tf(&rescaled(&g, alpha, 1.0), &opts()).unwrap();
+        prop_assert!(rel(s.value, n.value) < REL_GOAL, "alpha {alpha:e}: {} vs {}", s.value, n.value);
+        if s.peak_rad_s.is_finite() {
+            let at = g.freq_response(s.peak_rad_s / alpha).norm();
+            prop_assert!(rel(at, n.value) < REL_GOAL, "at {}: {at} vs {}", s.peak_rad_s, n.value);
+        }
+    }
+
+    /// Issue 18: multiplying numerator and denominator by the same β
+    /// changes nothing, for β from 1e-250 to 1e250.
+    #[test]
+    fn norm_is_invariant_under_coefficient_scaling(g in stable_tf(), lb in -250.0f64..250.0) {
+        let n = hinf_norm_tf(&g, &opts()).unwrap();
+        let s = hinf_norm_tf(&rescaled(&g, 1.0, 10f64.powf(lb)), &opts()).unwrap();
+        prop_assert!(rel(s.value, n.value) < REL_GOAL, "beta 1e{lb}: {} vs {}", s.value, n.value);
+        // The peak frequency of a flat peak is ill-conditioned; the gain there is not.
+        if s.peak_rad_s.is_finite() {
+            let at = g.freq_response(s.peak_rad_s).norm();
+            prop_assert!(rel(at, n.value) < REL_GOAL, "at {}: {at} vs {}", s.peak_rad_s, n.value);
+        }
+    }
+}

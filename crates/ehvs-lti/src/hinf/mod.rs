@@ -531,17 +531,85 @@ pub(crate) fn frequency_scale(poles: &[Complex64]) -> f64 {
     if k == 0 { 1.0 } else { (s / k as f64).exp() }
 }
 
+/// `⌊log2 |x|⌋` of a finite nonzero `x` (subnormals included).
+pub(crate) fn exponent2(x: f64) -> i64 {
+    let bits = x.abs().to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64;
+    if e == 0 {
+        // Subnormal: 2^-1074 · mantissa.
+        let m = bits & ((1 << 52) - 1);
+        -1074 + (63 - i64::from(m.leading_zeros()))
+    } else {
+        e - 1023
+    }
+}
+
+/// `x·2^e`, exact unless the result over- or underflows: the factor is
+/// applied in steps that each stay inside the doubles, moving
+/// monotonically towards the result.
+pub(crate) fn scale2(mut x: f64, mut e: i64) -> f64 {
+    const STEP: i64 = 1000;
+    let big = f64::from_bits(((1023 + STEP) as u64) << 52);
+    let small = f64::from_bits(((1023 - STEP) as u64) << 52);
+    while e > STEP && x.is_finite() && x != 0.0 {
+        x *= big;
+        e -= STEP;
+    }
+    while e < -STEP && x != 0.0 {
+        x *= small;
+        e += STEP;
+    }
+    if e == 0 {
+        x
+    } else {
+        // |e| <= 1000: one exact power of two.
+        x * f64::from_bits(((1023 + e) as u64) << 52)
+    }
+}
+
+/// `c_i·2^(k·i − E)` (`c` lowest power first, or any order with `k = 0`)
+/// and `E`, the largest `⌊log2 |c_i·2^(k·i)|⌋`, so that the result's
+/// largest magnitude lies in `[1, 2)`. Exact (powers of two) except where
+/// a coefficient falls below `2^-1074` of the largest. An all-zero `c`
+/// gives itself and `E = 0`.
+pub(crate) fn normalise2(c: &[f64], k: i64) -> (Vec<f64>, i64) {
+    let top = c
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(i, v)| exponent2(*v) + k * i as i64)
+        .max();
+    match top {
+        None => (c.to_vec(), 0),
+        Some(e) => (
+            c.iter()
+                .enumerate()
+                .map(|(i, &v)| scale2(v, k * i as i64 - e))
+                .collect(),
+            e,
+        ),
+    }
+}
+
 /// A SISO transfer function as both level-set engines see it: its
 /// continuous equivalent (itself, or the bilinear image s = (z − 1)/(z + 1)
-/// of a discrete one), with the frequency scaled by `1/σ`.
+/// of a discrete one), with the frequency scaled by `1/σ` and numerator and
+/// denominator each scaled to a largest coefficient in `[1, 2)`:
+/// `G_c(jσν) = 2^gain_log2 · ns(jν)/ds(jν)`. `σ` is a power of two, so the
+/// scaling is exact and neither the coefficients' magnitudes nor the
+/// frequency scale reach the squares `|N|²`, `|D|²` of the level set
+/// (which overflowed near 1e160 and underflowed below 1e-81 rad/s).
 pub(crate) struct ScaledSiso {
-    /// Numerator in the scaled variable, lowest power first.
+    /// Numerator in the scaled variable, lowest power first, normalised.
     pub ns: Vec<f64>,
-    /// Denominator in the scaled variable, lowest power first.
+    /// Denominator in the scaled variable, lowest power first, normalised.
     pub ds: Vec<f64>,
+    /// `log2` of the gain the normalisation took out.
+    pub gain_log2: i64,
     /// Poles of the continuous equivalent (unscaled).
     pub poles_c: Vec<Complex64>,
-    /// The frequency scale σ ([`frequency_scale`] of `poles_c`).
+    /// The frequency scale σ: the power of two nearest the
+    /// [`frequency_scale`] of `poles_c`.
     pub sigma: f64,
 }
 
@@ -550,33 +618,32 @@ impl ScaledSiso {
     /// system's sample time and its poles.
     pub(crate) fn new(num: &[f64], den: &[f64], dt: Option<f64>, poles: &[Complex64]) -> Self {
         let n = den.len() - 1;
+        let (num0, a0) = normalise2(num, 0);
+        let (den0, b0) = normalise2(den, 0);
         // Continuous-equivalent polynomials, lowest power first.
         let (nc, dc, poles_c): (Vec<f64>, Vec<f64>, Vec<Complex64>) = match dt {
             None => (
-                num.iter().rev().copied().collect(),
-                den.iter().rev().copied().collect(),
+                num0.iter().rev().copied().collect(),
+                den0.iter().rev().copied().collect(),
                 poles.to_vec(),
             ),
             Some(_) => (
-                bilinear_coeffs(num, n),
-                bilinear_coeffs(den, n),
+                bilinear_coeffs(&num0, n),
+                bilinear_coeffs(&den0, n),
                 poles.iter().map(|&z| bilinear_pole(z)).collect(),
             ),
         };
-        let sigma = frequency_scale(&poles_c);
-        let scale = |c: &[f64]| -> Vec<f64> {
-            let mut f = 1.0;
-            c.iter()
-                .map(|&v| {
-                    let r = v * f;
-                    f *= sigma;
-                    r
-                })
-                .collect()
-        };
+        let k = frequency_scale(&poles_c)
+            .log2()
+            .round()
+            .clamp(-1000.0, 1000.0) as i64;
+        let sigma = scale2(1.0, k);
+        let (ns, en) = normalise2(&nc, k);
+        let (ds, ed) = normalise2(&dc, k);
         Self {
-            ns: scale(&nc),
-            ds: scale(&dc),
+            ns,
+            ds,
+            gain_log2: a0 - b0 + en - ed,
             poles_c,
             sigma,
         }

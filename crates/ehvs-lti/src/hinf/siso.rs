@@ -6,8 +6,8 @@ use num_complex::Complex64;
 
 use super::refine::{localmin, zeroin};
 use super::{
-    HinfNorm, HinfOptions, LevelSetProblem, ScaledSiso, level_set, nu_of_u, nu_to_rad_s,
-    resonance_brackets, u_of_nu,
+    HinfNorm, HinfOptions, LevelSetProblem, ScaledSiso, level_set, normalise2, nu_of_u,
+    nu_to_rad_s, resonance_brackets, scale2, u_of_nu,
 };
 use crate::eig::eigenvalues_detailed;
 use crate::poly::{abs2_in_x, companion, horner_complex};
@@ -29,18 +29,25 @@ pub(super) fn norm(
     level_set(&mut prob, opts)
 }
 
-struct SisoProblem<'a> {
-    num: &'a [f64],
-    den: &'a [f64],
+/// The problem in working units: the gain is evaluated on `wnum/wden`
+/// (highest power first) at `jν` (continuous: the frequency-scaled,
+/// normalised polynomials) or at `z = e^{jθ}` (discrete: the original
+/// polynomials, normalised), times `2^wgain_log2`.
+struct SisoProblem {
+    wnum: Vec<f64>,
+    wden: Vec<f64>,
     dnum: Vec<f64>,
     dden: Vec<f64>,
+    wgain_log2: i64,
     dt: Option<f64>,
-    /// Frequency scale: ν = σ·ν̃.
+    /// Frequency scale: ω = σ·ν (continuous), tan(θ/2) = σ·ν (discrete).
     sigma: f64,
-    /// `|N(jσν̃)|²` and `|D(jσν̃)|²` as polynomials in `x = ν̃²`,
-    /// lowest power first, continuous-equivalent.
+    /// `|ns(jν)|²` and `|ds(jν)|²` as polynomials in `x = ν²`, lowest power
+    /// first, continuous-equivalent, and the `log2` gain that relates them
+    /// to the original system.
     p: Vec<f64>,
     q: Vec<f64>,
+    pq_gain_log2: i64,
     r: Vec<f64>,
     init: Vec<f64>,
     poles_c: Vec<Complex64>,
@@ -59,14 +66,15 @@ fn derivative_desc(c: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-impl<'a> SisoProblem<'a> {
-    fn new(sys: &'a Tf, poles: &[Complex64]) -> Self {
+impl SisoProblem {
+    fn new(sys: &Tf, poles: &[Complex64]) -> Self {
         let num = sys.num().coeffs();
         let den = sys.den().coeffs();
         let dt = sys.dt();
         let ScaledSiso {
             ns,
             ds,
+            gain_log2,
             poles_c,
             sigma,
         } = ScaledSiso::new(num, den, dt, poles);
@@ -90,25 +98,42 @@ impl<'a> SisoProblem<'a> {
                 init.push(im);
             }
         }
+        let (wnum, wden, wgain_log2) = match dt {
+            None => (
+                ns.iter().rev().copied().collect(),
+                ds.iter().rev().copied().collect(),
+                gain_log2,
+            ),
+            Some(_) => {
+                let (wn, a) = normalise2(num, 0);
+                let (wd, b) = normalise2(den, 0);
+                (wn, wd, a - b)
+            }
+        };
         let gain_inf = match dt {
             None => {
-                if num.len() == den.len() {
-                    (num[0] / den[0]).abs()
+                if wnum.len() == wden.len() {
+                    scale2((wnum[0] / wden[0]).abs(), wgain_log2)
                 } else {
                     0.0
                 }
             }
-            Some(_) => eval_rational(num, den, Complex64::new(-1.0, 0.0)).norm(),
+            Some(_) => scale2(
+                eval_rational(&wnum, &wden, Complex64::new(-1.0, 0.0)).norm(),
+                wgain_log2,
+            ),
         };
         Self {
-            num,
-            den,
-            dnum: derivative_desc(num),
-            dden: derivative_desc(den),
+            dnum: derivative_desc(&wnum),
+            dden: derivative_desc(&wden),
+            wnum,
+            wden,
+            wgain_log2,
             dt,
             sigma,
             p,
             q,
+            pq_gain_log2: gain_log2,
             r: Vec::new(),
             init,
             poles_c,
@@ -116,13 +141,19 @@ impl<'a> SisoProblem<'a> {
         }
     }
 
-    /// The natural frequency variable: ω (continuous) or θ = ω·dt.
+    /// The working frequency variable: ν (continuous) or θ = ω·dt.
     fn u_of(&self, nu: f64) -> f64 {
-        u_of_nu(self.sigma, self.dt, nu)
+        match self.dt {
+            None => nu,
+            Some(_) => u_of_nu(self.sigma, self.dt, nu),
+        }
     }
 
     fn nu_of(&self, u: f64) -> f64 {
-        nu_of_u(self.sigma, self.dt, u)
+        match self.dt {
+            None => u,
+            Some(_) => nu_of_u(self.sigma, self.dt, u),
+        }
     }
 
     fn point(&self, u: f64) -> Complex64 {
@@ -133,16 +164,19 @@ impl<'a> SisoProblem<'a> {
     }
 
     fn gain_nat(&self, u: f64) -> f64 {
-        eval_rational(self.num, self.den, self.point(u)).norm()
+        scale2(
+            eval_rational(&self.wnum, &self.wden, self.point(u)).norm(),
+            self.wgain_log2,
+        )
     }
 
-    /// `d/du log|G|` at the natural frequency `u`:
+    /// `d/du log|G|` at the working frequency `u`:
     /// `−Im L(ju)` (continuous) or `−Im(z·L(z))`, `z = e^{ju}` (discrete),
     /// with the logarithmic derivative `L = N'/N − D'/D`.
     fn dlog(&self, u: f64) -> f64 {
         let x = self.point(u);
-        let l = horner_complex(&self.dnum, x) / horner_complex(self.num, x)
-            - horner_complex(&self.dden, x) / horner_complex(self.den, x);
+        let l = horner_complex(&self.dnum, x) / horner_complex(&self.wnum, x)
+            - horner_complex(&self.dden, x) / horner_complex(&self.wden, x);
         match self.dt {
             None => -l.im,
             Some(_) => -(x * l).im,
@@ -150,7 +184,7 @@ impl<'a> SisoProblem<'a> {
     }
 }
 
-impl LevelSetProblem for SisoProblem<'_> {
+impl LevelSetProblem for SisoProblem {
     fn gain(&mut self, nu: f64) -> Result<f64, LtiError> {
         if nu.is_infinite() {
             return Ok(self.gain_inf);
@@ -159,7 +193,8 @@ impl LevelSetProblem for SisoProblem<'_> {
     }
 
     fn crossings(&mut self, gamma: f64, out: &mut Vec<f64>) -> Result<(), LtiError> {
-        let g2 = gamma * gamma;
+        let gw = scale2(gamma, -self.pq_gain_log2);
+        let g2 = gw * gw;
         let len = self.p.len().max(self.q.len());
         self.r.clear();
         self.r.resize(len, 0.0);
