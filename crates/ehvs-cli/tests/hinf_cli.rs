@@ -51,7 +51,7 @@ fn transfer_function_text_and_json() {
     ]));
     assert_eq!(
         v,
-        serde_json::json!({"hinf": 1.0, "peak_rad_s": 0.0, "stable": true})
+        serde_json::json!({"hinf": 1.0, "peak_rad_s": 0.0, "stable": true, "stability": "stable"})
     );
 }
 
@@ -87,7 +87,7 @@ fn infinite_norms_and_peak_at_infinity() {
         let v = json(&ehvs(&args));
         assert_eq!(
             v,
-            serde_json::json!({"hinf": null, "peak_rad_s": null, "stable": false})
+            serde_json::json!({"hinf": null, "peak_rad_s": null, "stable": false, "stability": "unstable"})
         );
     }
     let o = ehvs(&["hinf", "--num", "1", "--den", "-1", "1"]);
@@ -99,7 +99,7 @@ fn infinite_norms_and_peak_at_infinity() {
     ]));
     assert_eq!(
         v,
-        serde_json::json!({"hinf": 2.0, "peak_rad_s": null, "stable": true})
+        serde_json::json!({"hinf": 2.0, "peak_rad_s": null, "stable": true, "stability": "stable"})
     );
 }
 
@@ -151,11 +151,11 @@ fn batch_keeps_order() {
     assert_eq!(a.len(), 4);
     assert_eq!(
         a[0],
-        serde_json::json!({"hinf": 1.0, "peak_rad_s": 0.0, "stable": true})
+        serde_json::json!({"hinf": 1.0, "peak_rad_s": 0.0, "stable": true, "stability": "stable"})
     );
     assert_eq!(
         a[1],
-        serde_json::json!({"hinf": null, "peak_rad_s": null, "stable": false})
+        serde_json::json!({"hinf": null, "peak_rad_s": null, "stable": false, "stability": "unstable"})
     );
     assert!((a[2]["hinf"].as_f64().unwrap() - 2.0).abs() < 1e-15);
     assert!((a[3]["hinf"].as_f64().unwrap() - 1.0).abs() < 1e-15);
@@ -249,4 +249,62 @@ fn bad_files() {
     assert_bad(&["hinf", "--batch", &not_json], "not a JSON array");
     let missing = write(d, "m.json", r#"[{"num": [1]}]"#);
     assert_bad(&["hinf", "--batch", &missing], "missing field `den`");
+}
+
+/// Issue 18: extreme scales and stability verdicts that do not rest on
+/// computed roots. References: the closed form `1/(2ζ√(1 − ζ²))` of a
+/// second-order lag's peak (ζ = 0.1 → 5.025189076296…, ζ = 5e-13), 1 for
+/// 1/(s + 1), and `crates/ehvs-lti/tests/refs/stability_refs.py` for the
+/// doubles of (z − 0.9)²⁰ having a root outside the unit circle.
+#[test]
+fn extreme_scales_and_certified_stability() {
+    let second_order = |z: f64| 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
+    let hinf = |args: &[&str]| {
+        let mut a = vec!["hinf"];
+        a.extend_from_slice(args);
+        a.push("--json");
+        json(&ehvs(&a))
+    };
+    let v = hinf(&["--num", "1e-200", "--den", "1", "2e-101", "1e-200"]);
+    let want = second_order(0.1);
+    assert!(
+        (v["hinf"].as_f64().unwrap() - want).abs() < 1e-12 * want,
+        "{v}"
+    );
+    let v = hinf(&[
+        "--num", "1e160", "2e160", "--den", "1e160", "3e160", "2e160",
+    ]);
+    assert!((v["hinf"].as_f64().unwrap() - 1.0).abs() < 1e-12, "{v}");
+    let v = hinf(&["--num", "1", "--den", "1", "1e-12", "1"]);
+    assert_eq!(v["stability"], "stable", "{v}");
+    let want = second_order(5e-13);
+    assert!(
+        (v["hinf"].as_f64().unwrap() - want).abs() < 1e-9 * want,
+        "{v}"
+    );
+
+    // (z − 0.9)^20 at dt = 0.1, expanded in binary64.
+    let mut c = vec![1.0_f64];
+    for _ in 0..20 {
+        let mut next = c.clone();
+        next.push(0.0);
+        for i in 1..next.len() {
+            next[i] -= 0.9 * c[i - 1];
+        }
+        c = next;
+    }
+    let den: Vec<String> = c.iter().map(|v| format!("{v:?}")).collect();
+    let mut args = vec!["hinf", "--num", "1", "--dt", "0.1", "--den"];
+    args.extend(den.iter().map(String::as_str));
+    let o = ehvs(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("hinf = unknown") && text.contains("cannot be certified in double precision"),
+        "{text}"
+    );
+    args.push("--json");
+    let v = json(&ehvs(&args));
+    assert_eq!(v["stability"], "undecided", "{v}");
+    assert!(v["hinf"].is_null() && v["stable"] == false, "{v}");
 }

@@ -80,6 +80,17 @@ pub enum LtiError {
         /// The offending pole (s-plane or z-plane).
         pole: Complex64,
     },
+    /// Whether every pole is strictly stable cannot be decided in double
+    /// precision ([`crate::Stability::Undecided`]): a root lies within
+    /// rounding of the stability boundary. The least stable computed pole
+    /// is given for orientation only.
+    #[error(
+        "stability cannot be certified in double precision: a root lies within rounding of the stability boundary (least stable computed pole {pole})"
+    )]
+    StabilityUndecided {
+        /// The least stable computed pole (s-plane or z-plane).
+        pole: Complex64,
+    },
     /// A pole lies on the imaginary axis (continuous) or the unit circle
     /// (discrete): the L∞ norm is infinite.
     #[error("pole {pole} lies on the stability boundary: the L-infinity norm is infinite")]

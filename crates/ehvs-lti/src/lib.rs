@@ -31,6 +31,7 @@
 //! | H∞ / L∞ norm | [`hinf`] | [`hinf_norm`], [`hinf_norm_tf`], [`linf_norm`], [`HinfOptions`] |
 //! | continuous weight × discrete system over the Nyquist band (certified) | [`sampled`] | [`weighted_sampled_sup`], [`WeightedSampled`], [`SupOptions`] |
 //! | Schur stability (interval Schur–Cohn) | [`schur_cohn`] | [`schur_stability`], [`SchurStability`] |
+//! | stability without roots (Routh, Schur–Cohn) | [`stability`] | [`hurwitz_stability`], [`Stability`], [`Tf::stability`] |
 //! | discretisation | [`c2d`](mod@c2d), [`expm`] | [`c2d()`], [`C2dMethod`] |
 //! | simulation | [`sim`], [`stepper`] | [`lsim`], [`step`], [`impulse`], [`DiscreteSiso`] |
 //! | small dense linear systems | [`dense`] | [`dense::solve_in_place`] |
@@ -66,6 +67,7 @@ pub mod sampled;
 pub mod schur_cohn;
 pub mod sim;
 pub mod ss;
+pub mod stability;
 pub mod stepper;
 pub mod tf;
 
@@ -84,5 +86,6 @@ pub use sampled::{
 pub use schur_cohn::{SchurStability, schur_stability};
 pub use sim::{TimeResponse, impulse, lsim, lsim_siso, step};
 pub use ss::{Ss, SsParts};
+pub use stability::{Stability, hurwitz_stability};
 pub use stepper::DiscreteSiso;
 pub use tf::{DEFAULT_MINREAL_TOL, Tf, freq_point};

@@ -22,19 +22,11 @@
 //! vol. 1, Wiley 1974, §6.8 (the Schur–Cohn algorithm).
 
 use crate::interval::Iv;
+use crate::stability::Stability;
 use crate::{LtiError, Poly};
 
-/// The verdict of [`schur_stability`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SchurStability {
-    /// Every root is strictly inside the unit circle (certified).
-    Stable,
-    /// A root lies on or outside the unit circle (certified).
-    Unstable,
-    /// Rounding leaves the question open: a root lies within a few ulps
-    /// of the unit circle.
-    Undecided,
-}
+/// The verdict of [`schur_stability`]: the crate's one stability verdict.
+pub type SchurStability = Stability;
 
 /// Decides whether every root of `p` lies strictly inside the unit circle
 /// (see the module docs). Constants (degree 0, nonzero) are stable.
@@ -60,7 +52,12 @@ pub fn schur_stability(p: &Poly) -> Result<SchurStability, LtiError> {
     if p.is_zero() {
         return Err(LtiError::ZeroDenominator);
     }
-    let mut a: Vec<Iv> = p.coeffs().iter().map(|&c| Iv::point(c)).collect();
+    Ok(schur_iv(p.coeffs().iter().map(|&c| Iv::point(c)).collect()))
+}
+
+/// The Schur–Cohn recursion on interval coefficients (highest power first,
+/// the leading one nonzero).
+pub(crate) fn schur_iv(mut a: Vec<Iv>) -> SchurStability {
     let mut b = Vec::with_capacity(a.len());
     while a.len() > 1 {
         let n = a.len() - 1;
@@ -74,15 +71,15 @@ pub fn schur_stability(p: &Poly) -> Result<SchurStability, LtiError> {
             // The leading coefficient a₀(1 − k²) is nonzero when |k| < 1;
             // an interval that still contains 0 cannot divide.
             if a[0].lo <= 0.0 && a[0].hi >= 0.0 {
-                return Ok(SchurStability::Undecided);
+                return SchurStability::Undecided;
             }
         } else if k.lo > 1.0 || k.hi < -1.0 || is_exact_unit(a[n], a[0]) {
-            return Ok(SchurStability::Unstable);
+            return SchurStability::Unstable;
         } else {
-            return Ok(SchurStability::Undecided);
+            return SchurStability::Undecided;
         }
     }
-    Ok(SchurStability::Stable)
+    SchurStability::Stable
 }
 
 /// `|x| = |y|` exactly for point intervals: the product of the root moduli

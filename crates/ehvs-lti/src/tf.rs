@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::domain::{check_dt, is_stable_pole, merge_dt};
+use crate::domain::{check_dt, merge_dt};
 use crate::poly::{Poly, add_coeffs, horner_complex, mul_coeffs};
 use crate::{LtiError, Ss};
 
@@ -221,12 +221,14 @@ impl Tf {
         }
     }
 
-    /// Whether every pole is strictly stable (`Re p < 0`, or `|p| < 1`).
+    /// Whether every pole is certified strictly stable (`Re p < 0`, or
+    /// `|p| < 1`): [`Tf::stability`] is [`crate::Stability::Stable`]. No
+    /// roots are computed; `false` also when rounding leaves it undecided.
     ///
     /// # Errors
-    /// [`LtiError::EigenNoConvergence`].
+    /// As [`Tf::stability`].
     pub fn is_stable(&self) -> Result<bool, LtiError> {
-        Ok(self.poles()?.iter().all(|&p| is_stable_pole(p, self.dt)))
+        Ok(self.stability()? == crate::Stability::Stable)
     }
 
     /// Series connection `self · other` (SISO, so the order is irrelevant).

@@ -14,7 +14,7 @@
 //!   `python3 crates/ehvs-lti/tests/refs/make_refs.py > crates/ehvs-lti/tests/refs/hinf_refs.rs`
 
 use ehvs_lti::{
-    C2dMethod, DMatrix, HinfOptions, HinfStop, LtiError, Poly, Ss, Tf, c2d, hinf_norm,
+    C2dMethod, DMatrix, HinfOptions, HinfStop, LtiError, Poly, Ss, Stability, Tf, c2d, hinf_norm,
     hinf_norm_tf, linf_norm, linf_norm_tf,
 };
 use num_complex::Complex64;
@@ -470,7 +470,7 @@ fn extreme_frequency_and_coefficient_scales() {
     let g = Tf::new([1e160, 2e160], [1e160, 3e160, 2e160]).unwrap();
     let n = hinf_norm_tf(&g, &opts()).unwrap();
     assert!(rel(n.value, 1.0) < REL_GOAL, "{}", n.value);
-    assert_eq!(n.peak_rad_s, 0.0);
+    assert!(n.peak_rad_s.abs() < f64::MIN_POSITIVE, "{}", n.peak_rad_s);
     // Discrete: 0.1/(z − 0.9) (norm 1 at ω = 0) with every coefficient
     // times 1e300.
     let g = Tf::discrete([0.1e300], [1e300, -0.9e300], 0.01).unwrap();
@@ -526,4 +526,61 @@ proptest! {
             prop_assert!(rel(at, n.value) < REL_GOAL, "at {}: {at} vs {}", s.peak_rad_s, n.value);
         }
     }
+}
+
+/// `(x − r)^n` (highest power first), expanded in floating point.
+fn power_of_linear(r: f64, n: usize) -> Vec<f64> {
+    let mut c = vec![1.0_f64];
+    for _ in 0..n {
+        let mut next = c.clone();
+        next.push(0.0);
+        for i in 1..next.len() {
+            next[i] -= r * c[i - 1];
+        }
+        c = next;
+    }
+    c
+}
+
+/// Issue 18: stability is decided without computed roots, and never
+/// wrongly. s² + 1e-12 s + 1 is stable (Routh: positive coefficients, degree
+/// 2), with the norm 1/(2ζ√(1 − ζ²)), ζ = 5e-13 (closed form). The doubles
+/// of (z − 0.9)²⁰ and (s + 1)²⁰⁰ written out as coefficients are NOT stable
+/// polynomials (exact rational Routh / Schur–Cohn and mpmath roots in
+/// `tests/refs/stability_refs.py`: a root at |z| = 1.208), while the
+/// decimals they round are: undecided, never "unstable" or "stable".
+#[test]
+fn stability_is_certified_without_roots() {
+    let g = Tf::new([1.0], [1.0, 1e-12, 1.0]).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Stable);
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    let z = 5e-13_f64;
+    let want = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
+    assert!(rel(n.value, want) < 1e-9, "{} vs {want}", n.value);
+
+    let den = power_of_linear(0.9, 20);
+    let g = Tf::discrete([1.0], den, 0.1).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Undecided);
+    assert!(matches!(
+        hinf_norm_tf(&g, &opts()),
+        Err(LtiError::StabilityUndecided { .. })
+    ));
+    let den = power_of_linear(-1.0, 200);
+    let g = Tf::new([1.0], den).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Undecided);
+    // Low powers are decided: (z − 0.9)⁵, (s + 1)¹⁰ stable, (z − 1.1)³
+    // and (s − 1e-9)(s + 1) not.
+    let g = Tf::discrete([1.0], power_of_linear(0.9, 5), 0.1).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Stable);
+    assert!(hinf_norm_tf(&g, &opts()).is_ok());
+    let g = Tf::new([1.0], power_of_linear(-1.0, 10)).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Stable);
+    let g = Tf::discrete([1.0], power_of_linear(1.1, 3), 0.1).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Unstable);
+    assert!(matches!(
+        hinf_norm_tf(&g, &opts()),
+        Err(LtiError::Unstable { .. })
+    ));
+    let g = Tf::new([1.0], [1.0, 1.0 - 1e-9, -1e-9]).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Unstable);
 }

@@ -4,10 +4,13 @@
 //!
 //! Output with `--json` (and always for `--batch`, as an array in input
 //! order): `{"hinf": <number or null>, "peak_rad_s": <number or null>,
-//! "stable": <bool>}`. `hinf` is null when the norm is infinite (unstable
-//! system, or a pole on the stability boundary); `peak_rad_s` is null then
+//! "stable": <bool>, "stability": "stable" | "unstable" | "undecided"}`.
+//! `hinf` is null when the norm is infinite (unstable system, or a pole on
+//! the stability boundary) and when stability cannot be certified in double
+//! precision (`"undecided"`: the text says so); `peak_rad_s` is null then
 //! too, and also when a finite norm is the limit as ω → ∞ (continuous
-//! time, `D ≠ 0`).
+//! time, `D ≠ 0`). Stability of a transfer function is decided without
+//! computed roots ([`Tf::stability`]).
 
 use std::fmt;
 use std::hint::black_box;
@@ -146,6 +149,9 @@ struct Outcome {
     norm: Option<HinfNorm>,
     /// Why the norm is infinite, if it is.
     infinite_because: Option<LtiError>,
+    /// Why there is no norm: stability cannot be certified in double
+    /// precision.
+    undecided_because: Option<LtiError>,
 }
 
 fn matrix(field: &str, rows: &[Vec<f64>], cols_if_empty: usize) -> Result<DMatrix<f64>> {
@@ -195,10 +201,17 @@ fn compute(sys: &System, repeat: u64) -> Result<Outcome> {
         Ok(n) => Ok(Outcome {
             norm: Some(n),
             infinite_because: None,
+            undecided_because: None,
         }),
         Err(e @ (LtiError::Unstable { .. } | LtiError::PoleOnBoundary { .. })) => Ok(Outcome {
             norm: None,
             infinite_because: Some(e),
+            undecided_because: None,
+        }),
+        Err(e @ LtiError::StabilityUndecided { .. }) => Ok(Outcome {
+            norm: None,
+            infinite_because: None,
+            undecided_because: Some(e),
         }),
         Err(e) => Err(anyhow!(e).context("H-infinity norm")),
     }
@@ -210,6 +223,9 @@ struct HinfJson {
     hinf: Option<f64>,
     peak_rad_s: Option<f64>,
     stable: bool,
+    /// `"stable"`, `"unstable"` or `"undecided"` (stability cannot be
+    /// certified in double precision; `hinf` is then null and unknown).
+    stability: &'static str,
 }
 
 fn json_of(o: &Outcome) -> HinfJson {
@@ -217,10 +233,20 @@ fn json_of(o: &Outcome) -> HinfJson {
         hinf: o.norm.map(|n| n.value),
         peak_rad_s: o.norm.map(|n| n.peak_rad_s),
         stable: o.norm.is_some(),
+        stability: if o.norm.is_some() {
+            "stable"
+        } else if o.undecided_because.is_some() {
+            "undecided"
+        } else {
+            "unstable"
+        },
     }
 }
 
 fn text_of(o: &Outcome) -> String {
+    if let Some(e) = &o.undecided_because {
+        return format!("hinf = unknown ({e})");
+    }
     match (&o.norm, &o.infinite_because) {
         (Some(n), _) if n.peak_rad_s.is_finite() => {
             format!("hinf = {} at {} rad/s", n.value, n.peak_rad_s)

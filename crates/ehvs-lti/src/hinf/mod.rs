@@ -69,8 +69,9 @@ mod siso;
 
 use num_complex::Complex64;
 
-use crate::domain::boundary_margin;
+use crate::domain::{boundary_margin, least_stable};
 use crate::poly::bilinear_coeffs;
+use crate::stability::Stability;
 use crate::{LtiError, Ss, Tf};
 
 /// Options of [`hinf_norm`] and [`linf_norm`].
@@ -204,9 +205,12 @@ pub fn linf_norm(sys: &Ss, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
 
 /// The H∞ norm of a stable SISO transfer function (continuous or
 /// discrete), through the scalar level set (see the module docs).
+/// Stability is decided by [`Tf::stability`] (Routh or Schur–Cohn in
+/// interval arithmetic), not by the computed poles.
 ///
 /// # Errors
-/// As [`hinf_norm`].
+/// [`LtiError::StabilityUndecided`] when rounding leaves stability open;
+/// otherwise as [`hinf_norm`].
 ///
 /// # Example
 /// ```
@@ -222,7 +226,22 @@ pub fn linf_norm(sys: &Ss, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
 pub fn hinf_norm_tf(sys: &Tf, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
     opts.validate()?;
     let poles = sys.poles()?;
-    check_poles(&poles, sys.dt(), opts.boundary_tol, true)?;
+    match sys.stability()? {
+        Stability::Stable => {}
+        // The computed poles only name the offender (and tell the boundary
+        // from the outside); they do not decide.
+        Stability::Unstable => {
+            check_poles(&poles, sys.dt(), opts.boundary_tol, true)?;
+            return Err(LtiError::Unstable {
+                pole: least_stable(&poles, sys.dt()).unwrap_or_default(),
+            });
+        }
+        Stability::Undecided => {
+            return Err(LtiError::StabilityUndecided {
+                pole: least_stable(&poles, sys.dt()).unwrap_or_default(),
+            });
+        }
+    }
     siso::norm(sys, &poles, opts)
 }
 
@@ -234,7 +253,11 @@ pub fn hinf_norm_tf(sys: &Tf, opts: &HinfOptions) -> Result<HinfNorm, LtiError> 
 pub fn linf_norm_tf(sys: &Tf, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
     opts.validate()?;
     let poles = sys.poles()?;
-    check_poles(&poles, sys.dt(), opts.boundary_tol, false)?;
+    // Certified stable: no pole on the boundary, whatever the computed
+    // poles say.
+    if sys.stability()? != Stability::Stable {
+        check_poles(&poles, sys.dt(), opts.boundary_tol, false)?;
+    }
     siso::norm(sys, &poles, opts)
 }
 
