@@ -590,22 +590,33 @@ pub(crate) fn scale2(mut x: f64, mut e: i64) -> f64 {
     }
 }
 
-/// `c_i·2^(k·i − E)` (`c` lowest power first, or any order with `k = 0`)
-/// and `E`, the largest `⌊log2 |c_i·2^(k·i)|⌋`, so that the result's
-/// largest magnitude lies in `[1, 2)`. Exact (powers of two) except where
-/// a coefficient falls below `2^-1074` of the largest. An all-zero `c`
+/// `c_i·σ^i·2^(−E)` with `σ = m·2^k` (`c` lowest power first; `m = 1`,
+/// `k = 0` for no frequency scaling) and `E`, the largest
+/// `⌊log2 |c_i·σ^i|⌋`, so that the result's largest magnitude lies in
+/// `[1, 2)`. `σ^i` is formed as `m^i` (repeated products) times `2^(k·i)`,
+/// so no intermediate over- or underflows and, where `c_i·σ^i` is a normal
+/// double, the result is exactly a power of two times it. An all-zero `c`
 /// gives itself and `E = 0`.
-pub(crate) fn normalise2(c: &[f64], k: i64) -> (Vec<f64>, i64) {
-    let top = c
+pub(crate) fn normalise2(c: &[f64], m: f64, k: i64) -> (Vec<f64>, i64) {
+    let mut f = 1.0;
+    let cm: Vec<f64> = c
+        .iter()
+        .map(|&v| {
+            let r = v * f;
+            f *= m;
+            r
+        })
+        .collect();
+    let top = cm
         .iter()
         .enumerate()
-        .filter(|(_, v)| **v != 0.0)
+        .filter(|(_, v)| **v != 0.0 && v.is_finite())
         .map(|(i, v)| exponent2(*v) + k * i as i64)
         .max();
     match top {
-        None => (c.to_vec(), 0),
+        None => (cm, 0),
         Some(e) => (
-            c.iter()
+            cm.iter()
                 .enumerate()
                 .map(|(i, &v)| scale2(v, k * i as i64 - e))
                 .collect(),
@@ -618,10 +629,12 @@ pub(crate) fn normalise2(c: &[f64], k: i64) -> (Vec<f64>, i64) {
 /// continuous equivalent (itself, or the bilinear image s = (z − 1)/(z + 1)
 /// of a discrete one), with the frequency scaled by `1/σ` and numerator and
 /// denominator each scaled to a largest coefficient in `[1, 2)`:
-/// `G_c(jσν) = 2^gain_log2 · ns(jν)/ds(jν)`. `σ` is a power of two, so the
-/// scaling is exact and neither the coefficients' magnitudes nor the
-/// frequency scale reach the squares `|N|²`, `|D|²` of the level set
-/// (which overflowed near 1e160 and underflowed below 1e-81 rad/s).
+/// `G_c(jσν) = 2^gain_log2 · ns(jν)/ds(jν)`. The powers of `σ` are formed
+/// without over- or underflow ([`normalise2`]), so neither the
+/// coefficients' magnitudes nor the frequency scale reach the squares
+/// `|N|²`, `|D|²` of the level set (which overflowed near 1e160 and
+/// underflowed below 1e-81 rad/s); in the ordinary range the polynomials
+/// are exactly powers of two times the unnormalised ones.
 pub(crate) struct ScaledSiso {
     /// Numerator in the scaled variable, lowest power first, normalised.
     pub ns: Vec<f64>,
@@ -631,9 +644,10 @@ pub(crate) struct ScaledSiso {
     pub gain_log2: i64,
     /// Poles of the continuous equivalent (unscaled).
     pub poles_c: Vec<Complex64>,
-    /// The frequency scale σ: the power of two nearest the
-    /// [`frequency_scale`] of `poles_c`.
+    /// The frequency scale σ ([`frequency_scale`] of `poles_c`).
     pub sigma: f64,
+    /// `round(log2 σ)`.
+    pub sigma_log2: i64,
 }
 
 impl ScaledSiso {
@@ -641,8 +655,8 @@ impl ScaledSiso {
     /// system's sample time and its poles.
     pub(crate) fn new(num: &[f64], den: &[f64], dt: Option<f64>, poles: &[Complex64]) -> Self {
         let n = den.len() - 1;
-        let (num0, a0) = normalise2(num, 0);
-        let (den0, b0) = normalise2(den, 0);
+        let (num0, a0) = normalise2(num, 1.0, 0);
+        let (den0, b0) = normalise2(den, 1.0, 0);
         // Continuous-equivalent polynomials, lowest power first.
         let (nc, dc, poles_c): (Vec<f64>, Vec<f64>, Vec<Complex64>) = match dt {
             None => (
@@ -656,19 +670,18 @@ impl ScaledSiso {
                 poles.iter().map(|&z| bilinear_pole(z)).collect(),
             ),
         };
-        let k = frequency_scale(&poles_c)
-            .log2()
-            .round()
-            .clamp(-1000.0, 1000.0) as i64;
-        let sigma = scale2(1.0, k);
-        let (ns, en) = normalise2(&nc, k);
-        let (ds, ed) = normalise2(&dc, k);
+        let sigma = frequency_scale(&poles_c);
+        let k = sigma.log2().round() as i64;
+        let m = scale2(sigma, -k);
+        let (ns, en) = normalise2(&nc, m, k);
+        let (ds, ed) = normalise2(&dc, m, k);
         Self {
             ns,
             ds,
             gain_log2: a0 - b0 + en - ed,
             poles_c,
             sigma,
+            sigma_log2: k,
         }
     }
 }

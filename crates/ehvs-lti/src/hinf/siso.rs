@@ -29,11 +29,19 @@ pub(super) fn norm(
     level_set(&mut prob, opts)
 }
 
+/// Largest `degree·|log2 σ|` for which the gain is evaluated on the
+/// original polynomials at `jω` (the powers `ω^i` stay far inside the
+/// doubles); beyond it, on the frequency-scaled ones at `jν`.
+const NATURAL_LOG2_SPAN: i64 = 600;
+
 /// The problem in working units: the gain is evaluated on `wnum/wden`
-/// (highest power first) at `jν` (continuous: the frequency-scaled,
-/// normalised polynomials) or at `z = e^{jθ}` (discrete: the original
-/// polynomials, normalised), times `2^wgain_log2`.
+/// (highest power first), times `2^wgain_log2`, at the working frequency
+/// `u`: `jω` on the original polynomials normalised (continuous, ordinary
+/// frequency scale), `jν` on the frequency-scaled normalised ones
+/// (continuous, extreme scale: `scaled`), or `z = e^{jθ}` on the original
+/// normalised ones (discrete).
 struct SisoProblem {
+    scaled: bool,
     wnum: Vec<f64>,
     wden: Vec<f64>,
     dnum: Vec<f64>,
@@ -77,7 +85,10 @@ impl SisoProblem {
             gain_log2,
             poles_c,
             sigma,
+            sigma_log2,
         } = ScaledSiso::new(num, den, dt, poles);
+        let deg = (den.len() - 1) as i64;
+        let scaled = dt.is_none() && deg * sigma_log2.abs() > NATURAL_LOG2_SPAN;
         let mut p = abs2_in_x(&ns);
         let mut q = abs2_in_x(&ds);
         // Normalise so that max |q_i| = 1 (R's coefficients stay O(1)).
@@ -98,17 +109,16 @@ impl SisoProblem {
                 init.push(im);
             }
         }
-        let (wnum, wden, wgain_log2) = match dt {
-            None => (
+        let (wnum, wden, wgain_log2) = if scaled {
+            (
                 ns.iter().rev().copied().collect(),
                 ds.iter().rev().copied().collect(),
                 gain_log2,
-            ),
-            Some(_) => {
-                let (wn, a) = normalise2(num, 0);
-                let (wd, b) = normalise2(den, 0);
-                (wn, wd, a - b)
-            }
+            )
+        } else {
+            let (wn, a) = normalise2(num, 1.0, 0);
+            let (wd, b) = normalise2(den, 1.0, 0);
+            (wn, wd, a - b)
         };
         let gain_inf = match dt {
             None => {
@@ -124,6 +134,7 @@ impl SisoProblem {
             ),
         };
         Self {
+            scaled,
             dnum: derivative_desc(&wnum),
             dden: derivative_desc(&wden),
             wnum,
@@ -141,18 +152,21 @@ impl SisoProblem {
         }
     }
 
-    /// The working frequency variable: ν (continuous) or θ = ω·dt.
+    /// The working frequency variable: ν (scaled), ω (continuous) or
+    /// θ = ω·dt.
     fn u_of(&self, nu: f64) -> f64 {
-        match self.dt {
-            None => nu,
-            Some(_) => u_of_nu(self.sigma, self.dt, nu),
+        if self.scaled {
+            nu
+        } else {
+            u_of_nu(self.sigma, self.dt, nu)
         }
     }
 
     fn nu_of(&self, u: f64) -> f64 {
-        match self.dt {
-            None => u,
-            Some(_) => nu_of_u(self.sigma, self.dt, u),
+        if self.scaled {
+            u
+        } else {
+            nu_of_u(self.sigma, self.dt, u)
         }
     }
 
