@@ -40,8 +40,11 @@ pub const NOISE_TRANSMISSION_LIMIT: f64 = 0.5;
 pub enum Verdict {
     /// The run's value agrees with the paper's within the row's tolerance.
     Reproduces,
-    /// The run's value is outside the row's tolerance.
+    /// The run's value is outside the row's tolerance: this run differs.
     Differs,
+    /// The paper's printed value contradicts its own equations (a
+    /// misprint); the run follows the equations.
+    PaperMisprint,
     /// The paper gives no number this run can be held against.
     NotComparable,
 }
@@ -307,6 +310,9 @@ fn section4_rows(run: &DemoRun, rows: &mut Vec<Row>) {
     };
     let mut coeff = |label: &str, p: Printed, x: f64| {
         let mut r = printed(S, label, p, x, note_for(&p, x));
+        if at_one_hz && r.verdict == Verdict::Differs && matches!(p.text, "5002" | "6.285e4") {
+            r.verdict = Verdict::PaperMisprint;
+        }
         if !at_one_hz {
             r.verdict = Verdict::NotComparable;
         }

@@ -325,7 +325,7 @@ fn fig13(run: &DemoRun) -> Figure {
     let norm = |n: Option<ehvs::design::check::NormAt>| n.map_or(f64::INFINITY, |n| n.upper_bound);
     Figure::new("fig13", "Figure 13. Sensitivity and complementary sensitivity")
         .caption(format!(
-            "|S(jω)| and |T(jω)| of the tuned PID (k_p = {:.6}, k_i = {:.5} 1/s, k_d = {:.3e} s) on this run's nominal model, against the bounds 1/|W_S| and 1/|W_T| (dashed) of eqs. (19)–(20) with ωc = 2π·{} rad/s (dotted line). Certified ‖W_S S‖∞ ≤ {:.10}, ‖W_T T‖∞ ≤ {:.10}.",
+            "|S(jω)| and |T(jω)| of the tuned PID (k_p = {:.6}, k_i = {:.5} 1/s, k_d = {:.3e} s) on this run's nominal model, against the bounds 1/|W_S| and 1/|W_T| (dashed) of eqs. (19)–(20) with ωc = 2π·{} rad/s (thin grey dashed vertical line). Certified ‖W_S S‖∞ ≤ {:.10}, ‖W_T T‖∞ ≤ {:.10}.",
             d.tuning.gains.kp,
             d.tuning.gains.ki,
             d.tuning.gains.kd,

@@ -12,6 +12,7 @@ fn status(v: Verdict) -> Status {
     match v {
         Verdict::Reproduces => Status::Reproduces,
         Verdict::Differs => Status::Differs,
+        Verdict::PaperMisprint => Status::PaperMisprint,
         Verdict::NotComparable => Status::NotComparable,
     }
 }
@@ -82,6 +83,7 @@ pub fn build(run: &DemoRun, rows: &[Row]) -> Report {
     )));
     report
         .section(summary_section(run, rows))
+        .section(own_valve_section(run))
         .section(section2(run))
         .section(section3(run))
         .section(section4(run))
@@ -100,10 +102,11 @@ fn summary_section(run: &DemoRun, rows: &[Row]) -> Section {
     let count = |v| rows.iter().filter(|r| r.verdict == v).count();
     let mut s = Section::new("Paper vs this run")
         .paragraph(format!(
-            "{} rows: {} reproduce, {} differ, {} are not comparable (they describe the paper's physical valve, or the paper prints no number). \"Reproduces\" means equal to the printed precision (half a unit in the last printed digit), or, for the claims of Section 5, the criterion stated in the row.",
+            "{} rows: {} reproduce, {} differ in this run, {} are misprints of the paper (its printed value contradicts its own equations, which this run follows), {} are not comparable (they describe the paper's physical valve, or the paper prints no number). \"Reproduces\" means equal to the printed precision (half a unit in the last printed digit), or, for the claims of Section 5, the criterion stated in the row.",
             rows.len(),
             count(Verdict::Reproduces),
             count(Verdict::Differs),
+            count(Verdict::PaperMisprint),
             count(Verdict::NotComparable)
         ))
         .table(comparison_table(rows));
@@ -200,7 +203,7 @@ fn section2(run: &DemoRun) -> Section {
         Cell::num(p.b_q, 6),
     ]);
     let m = &run.compensation.run.metrics;
-    Section::new("2. Feedforward control for nonlinearity compensation")
+    Section::new("Paper §2: feedforward control for nonlinearity compensation")
         .paragraph("The valve is driven open loop with the paper's triangle, 0.01 Hz from 0 to 7.5 V over 100 s at T_s = 0.1 s (Figure 3). The inverse model Φ̂⁻¹ of eqs. (1)–(5) is fitted directly to the record by minimising eq. (6), Σ|v/c_v − Φ⁻¹[y/c_y]|, with CNT-PSO and a Nelder–Mead polish (Figure 5).")
         .figure("fig03")
         .figure("fig05")
@@ -263,7 +266,7 @@ fn section3(run: &DemoRun) -> Section {
         ]);
     }
     let v = &run.validation;
-    Section::new("3. Identification of the linear dynamics")
+    Section::new("Paper §3: identification of the linear dynamics")
         .paragraph(format!(
             "{} PRBS experiments on the compensated rig Φ* ∘ Φ̂⁻¹ (25 s at 0.1 s, the same sequence each time, a different noise seed each time), one eq. (12) fit of P(s) (eq. 11) per record with CNT-PSO (β profiled out by least absolute deviations) and a polish. The nominal model is the candidate whose worst-case relative distance |P_j − P_i|/|P_i| to all others over {:.3}–{:.1} rad/s is smallest: the smallest multiplicative uncertainty radius covering them all.",
             s.y_lpm.len(),
@@ -354,7 +357,7 @@ fn section4(run: &DemoRun) -> Section {
         .collect();
     let mut poles_dedup = poles.clone();
     poles_dedup.dedup();
-    Section::new("4. Feedback controller")
+    Section::new("Paper §4: feedback controller")
         .paragraph(format!(
             "The sine 4.8 + 4.8 sin(0.8πt − π/2) L/min for 30 s through Φ̂⁻¹ into the rig; the amplitude spectrum of the compensation error r − y (Figure 12). Rule for the cutoff (ehvs::design::cutoff): take the harmonics of the {} Hz fundamental, keep the first ones that hold {:.0} % of their power, and pick the simplest number between the last kept harmonic and the next: f_c = {} Hz (interval {:.2}–{:.2} Hz).",
             c.fundamental_hz,
@@ -470,7 +473,7 @@ fn section5(run: &DemoRun) -> Section {
         t = t.row(vec![Cell::text(name), Cell::num(a, sig), Cell::num(b, sig)]);
     }
     let sm = &s.summary;
-    Section::new("5. Feedforward plus feedback control")
+    Section::new("Paper §5: feedforward plus feedback control")
         .paragraph(format!(
             "The tuned PID (k_p = {:.6}, k_i = {:.6} 1/s, k_d = {:.3e} s, discretised by the core crate: Tustin integral, filtered backward-Euler derivative, anti-windup at the ±10 V limits) with the identified Φ̂⁻¹, in cascade (v = Φ̂⁻¹[K e], Figure 14a) and in parallel (v = Φ̂⁻¹[y_d] + k_v·K e, Figure 14b), on the paper's triangle. In cascade the inverse model's input is the noisy PID output, so its envelope branch flips with the noise and the valve command chatters between the envelopes; in parallel Φ̂⁻¹ sees only y_d.",
             s.gains.kp, s.gains.ki, s.gains.kd
@@ -518,6 +521,66 @@ fn convergence_section(run: &DemoRun) -> Section {
         .figure("figC3")
 }
 
+/// "To go on with your own valve": the CLI steps of the procedure on this
+/// report's files, into a new folder, with this run's seeds; one argument
+/// per line so that no line overflows.
+fn own_valve_section(run: &DemoRun) -> Section {
+    let sd = &run.seeds;
+    let prbs: Vec<String> = (0..run.section3.y_lpm.len())
+        .map(|i| format!("    data/section3_prbs{:02}.csv \\", i + 1))
+        .collect();
+    let hyst_budget = run.budget.hysteresis.map_or_else(String::new, |h| {
+        format!(
+            " \\\n    --runs {} --iterations {} --swarm {}",
+            h.runs, h.max_iterations, h.swarm
+        )
+    });
+    let steps = format!(
+        "mkdir my_valve\n\
+         ehvs identify hysteresis --data data/section2_triangle.csv \\\n    --seed {}{} \\\n    --out my_valve/inverse.toml\n\
+         ehvs identify dynamics --data \\\n{}\n    --seed {} --out my_valve/plant.toml\n\
+         ehvs design cutoff --data data/section4_sine.csv\n\
+         ehvs design pid --plant my_valve/plant.toml --cutoff-hz {} \\\n    --seed {} --out my_valve/pid.toml\n\
+         ehvs simulate --structure parallel --rig rig.toml \\\n    --inverse my_valve/inverse.toml --pid my_valve/pid.toml \\\n    --out my_valve/parallel.csv",
+        sd.hysteresis_fit,
+        hyst_budget,
+        prbs.join("\n"),
+        sd.dynamics_fit,
+        format_sig(run.design.cutoff_hz(), 3),
+        sd.pid_tuning,
+    );
+    let experiments = format!(
+        "ehvs signal triangle --out my_valve/tri.csv\n\
+         ehvs experiment --signal my_valve/tri.csv --rig rig.toml \\\n    --seed {} --out my_valve/tri_run.csv\n\
+         ehvs signal prbs --out my_valve/prbs.csv\n\
+         ehvs experiment --signal my_valve/prbs.csv --rig rig.toml \\\n    --inverse inverse.toml --seed {} --out my_valve/prbs01.csv",
+        sd.triangle_rig, sd.prbs_rig[0],
+    );
+    Section::new("To go on with your own valve")
+        .paragraph(
+            "The procedure of this report as ehvs commands, run inside this folder. They are a template: \
+             they read this run's data files and use this run's seeds (inverse fit, dynamics fits, PID tuning), \
+             and write into a new folder, my_valve/, so that the report's own inverse.toml, plant.toml and \
+             pid.toml stay as they are. They are not guaranteed to reproduce those files exactly (the demo's \
+             fits run inside one process with budgets the command line does not all expose); compare them \
+             with the report's files. For your own valve, replace the data/ files by your measurements, in \
+             the same columns (the Files section lists them).",
+        )
+        .code(steps)
+        .paragraph(
+            "The experiments themselves run again with ehvs experiment and this run's rig seeds; \
+             the first writes data/section2_triangle.csv again byte for byte, the second the t, r \
+             and y of data/section3_prbs01.csv (with the command v beside them):",
+        )
+        .code(experiments)
+        .paragraph(
+            "On a real valve, ehvs run drives it over Modbus TCP with my_valve/inverse.toml and \
+             my_valve/pid.toml. The device profiles (ehvs native, WAGO 750-352, Advantech ADAM-6024) are in \
+             crates/ehvs-runtime/profiles/ of the ehvs sources, the register map in \
+             crates/ehvs-runtime/REGISTERS.md.",
+        )
+}
+
 fn files_section(run: &DemoRun) -> Section {
     let mut items: Vec<String> = vec![
         "index.html: this report (self-contained, no script, no network access); one SVG per figure beside it".to_owned(),
@@ -534,29 +597,29 @@ fn files_section(run: &DemoRun) -> Section {
     );
     Section::new("Files")
         .list(items)
-        .paragraph("To go on with your own valve, run the same steps on your measurements:")
-        .code(
-            "ehvs identify hysteresis --data data/section2_triangle.csv --out inverse.toml\n\
-             ehvs identify dynamics --data data/section3_prbs01.csv data/section3_prbs02.csv --out plant.toml\n\
-             ehvs design cutoff --data data/section4_sine.csv\n\
-             ehvs design pid --plant plant.toml --cutoff-hz CUTOFF --seed SEED --out pid.toml\n\
-             ehvs simulate --structure parallel --rig rig.toml --inverse inverse.toml --pid pid.toml"
-                .replace("CUTOFF", &format_sig(run.design.cutoff_hz(), 3))
-                .replace("SEED", &run.seeds.pid_tuning.to_string()),
-        )
-        .paragraph(
-            "The experiments themselves run again with ehvs experiment and this run's rig seeds; \
-             the first writes data/section2_triangle.csv again byte for byte, the second the t, r \
-             and y of data/section3_prbs01.csv (with the command v beside them):",
-        )
-        .code(
-            "ehvs signal triangle --out tri.csv\n\
-             ehvs experiment --signal tri.csv --rig rig.toml --seed TRI --out tri_run.csv\n\
-             ehvs signal prbs --out prbs.csv\n\
-             ehvs experiment --signal prbs.csv --rig rig.toml --inverse inverse.toml --seed PRBS --out prbs01.csv"
-                .replace("TRI", &run.seeds.triangle_rig.to_string())
-                .replace("PRBS", &run.seeds.prbs_rig[0].to_string()),
-        )
+        .paragraph("The commands that rerun every step on these files, or on your own valve's, are in \"To go on with your own valve\" near the top.")
+}
+
+/// A swarm plan in numbers: runs × particles × iteration cap (stall), and
+/// its Nelder–Mead polish if it has one.
+fn plan_text(p: &ehvs::optim::Plan<ehvs::optim::CntPso>) -> String {
+    let stall = p.rules().stall().map_or(0, |(n, _)| n);
+    let mut t = format!(
+        "{} run{} × {} particles × ≤ {} iterations (stall {})",
+        p.runs(),
+        if p.runs() == 1 { "" } else { "s" },
+        p.solver().swarm_size(),
+        p.rules().max_iterations(),
+        stall
+    );
+    if let Some(pol) = p.polish() {
+        t.push_str(&format!(
+            ", then {} × ≤ {} Nelder–Mead",
+            pol.runs(),
+            pol.solver().max_iter()
+        ));
+    }
+    t
 }
 
 fn run_section(run: &DemoRun) -> Section {
@@ -567,10 +630,10 @@ fn run_section(run: &DemoRun) -> Section {
         "Budget (full)"
     });
     let hyst = b.hysteresis.map_or_else(
-        || "library defaults (ehvs::ident::HysteresisFit::new)".to_owned(),
+        || plan_text(&ehvs::ident::HysteresisFit::default_search()),
         |h| {
             format!(
-                "{} run × {} particles × ≤ {} iterations (stall {}), {} × {} Nelder–Mead",
+                "{} run × {} particles × ≤ {} iterations (stall {}), then {} × ≤ {} Nelder–Mead",
                 h.runs, h.swarm, h.max_iterations, h.stall, h.polish_restarts, h.polish_max_iter
             )
         },
@@ -581,15 +644,16 @@ fn run_section(run: &DemoRun) -> Section {
         ("inverse-model fit (6)", hyst),
         (
             "dynamics fits (12)",
-            "library defaults (ehvs::ident::DynamicsFit::new)".to_owned(),
+            format!(
+                "{}, then the fit's own Nelder–Mead polish of the best",
+                plan_text(&ehvs::ident::DynamicsFit::default_search())
+            ),
         ),
         (
             "PID tuning (23)–(25)",
             format!(
-                "library defaults: {} particles × ≤ {} iterations (stall {}), then the boundary refinement",
-                tuning.search.solver().swarm_size(),
-                tuning.search.rules().max_iterations(),
-                tuning.search.rules().stall().map_or(0, |(n, _)| n)
+                "{}, then the boundary refinement",
+                plan_text(&tuning.search)
             ),
         ),
     ] {

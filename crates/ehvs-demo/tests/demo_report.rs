@@ -154,10 +154,17 @@ fn results_json_holds_the_seed_and_every_table_row() {
     for row in rows {
         let verdict = row["verdict"].as_str().unwrap();
         assert!(
-            matches!(verdict, "reproduces" | "differs" | "not_comparable"),
+            matches!(
+                verdict,
+                "reproduces" | "differs" | "paper_misprint" | "not_comparable"
+            ),
             "{row}"
         );
     }
+    // Issue 18: eq. (22)'s 5002 is the paper's misprint (eq. (20) gives
+    // 0.5/0.01² = 5000), not a deviation of this run.
+    let misprint = rows.iter().find(|r| r["paper"] == "5002").unwrap();
+    assert_eq!(misprint["verdict"], "paper_misprint", "{misprint}");
     // The paper's printed gains: computed norms above 1, as the design
     // helper certifies (1.0000381598, 1.0000530836; see design::check).
     let pg = &v["section4"]["paper_case"]["paper_gains"];

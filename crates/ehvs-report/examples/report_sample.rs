@@ -278,25 +278,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let report = Report::new("ehvs report sample: every figure kind")
         .intro("A synthetic report to check the look: x–y points, time series with a step signal, stacked Bode diagrams on a log axis, a stem spectrum, log–log magnitudes, and a 10 001-sample stacked record. Escaping: a < b & c, 5 µs, ±1 %, \"quoted\".")
         .section(
-            Section::new("2. Feedforward compensation")
+            Section::new("Feedforward compensation")
                 .paragraph("The triangle experiment: 0.01 Hz, 7.5 V amplitude, 100 s at Ts = 0.1 s.")
                 .figure("fig03"),
         )
         .section(
-            Section::new("3. Linear dynamics")
+            Section::new("Linear dynamics")
                 .figure("fig07")
                 .figure("fig08")
                 .note("The nominal model is the one closest to all others in the worst case over 0.01–1000 rad/s."),
         )
         .section(
-            Section::new("4. Feedback design")
+            Section::new("Feedback design")
                 .figure("fig12")
                 .figure("fig13")
                 .table(table)
                 .warning("The paper does not reproduce here: its printed PID gains give ‖W_S S‖∞ = 1.04 > 1, not the 0.99999999 printed beside them."),
         )
         .section(
-            Section::new("5. Cascade vs parallel")
+            Section::new("Cascade vs parallel")
                 .figure("fig15")
                 .list(["results.json: every number in this report", "data/prbs01.csv: the PRBS record"])
                 .code("ehvs identify dynamics --data data/prbs01.csv --out plant.toml"),

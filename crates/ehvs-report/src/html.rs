@@ -58,7 +58,8 @@ pub enum Block {
 /// A titled section.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Section {
-    /// Heading text.
+    /// Heading text, without a number: the HTML numbers the sections 1, 2,
+    /// … itself, alike in the contents and in the headings.
     pub heading: String,
     /// Content in order.
     pub blocks: Vec<Block>,
@@ -207,7 +208,7 @@ h2 { font-size: 1.3rem; margin: 2.4rem 0 0.8rem; padding-bottom: 0.25rem; border
 p { margin: 0.6rem 0; }
 nav.toc { font-size: 0.95rem; }
 nav.toc h2 { font-size: 1.05rem; margin: 1.2rem 0 0.4rem; border: 0; }
-nav.toc ol { margin: 0.2rem 0; padding-left: 1.4rem; }
+nav.toc ol { margin: 0.2rem 0; padding-left: 0.4rem; list-style: none; }
 nav.toc ol ol { list-style: none; padding-left: 0.8rem; font-size: 0.9rem; }
 a { color: #0060a0; }
 figure { margin: 1.6rem 0; }
@@ -224,6 +225,7 @@ td.status { white-space: nowrap; }
 td.status.ok { color: #1a7f37; }
 td.status.bad { color: #b42318; font-weight: 600; }
 td.status.na { color: #666; }
+td.status.misprint { color: #8a5a00; }
 .note { margin: 1rem 0; padding: 0.55rem 0.9rem; border-left: 4px solid #0072b2; background: #f2f7fb; }
 .note.warning { border-left-color: #d55e00; background: #fdf2ea; }
 .note strong { margin-right: 0.4rem; }
@@ -277,8 +279,9 @@ pub fn render_html(report: &Report, figures: &[RenderedFigure]) -> Result<String
     for (i, s) in report.sections.iter().enumerate() {
         let _ = write!(
             h,
-            "<li><a href=\"#{}\">{}</a>",
+            "<li><a href=\"#{}\">{}. {}</a>",
             section_anchor(i),
+            i + 1,
             escape(&s.heading)
         );
         let figs: Vec<&RenderedFigure> = s
@@ -315,8 +318,9 @@ pub fn render_html(report: &Report, figures: &[RenderedFigure]) -> Result<String
     for (i, s) in report.sections.iter().enumerate() {
         let _ = writeln!(
             h,
-            "<section id=\"{}\">\n<h2>{}</h2>",
+            "<section id=\"{}\">\n<h2>{}. {}</h2>",
             section_anchor(i),
+            i + 1,
             escape(&s.heading)
         );
         for b in &s.blocks {

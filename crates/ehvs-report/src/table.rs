@@ -8,8 +8,11 @@ use super::axis::superscript;
 pub enum Status {
     /// ✓ reproduces.
     Reproduces,
-    /// ✗ differs.
+    /// ✗ this run differs (a real deviation of this run from the paper).
     Differs,
+    /// ⚠ paper misprint: the paper's printed value contradicts its own
+    /// equations, which this run follows.
+    PaperMisprint,
     /// – not comparable (the paper prints no such number, or it depends on
     /// the rig).
     NotComparable,
@@ -20,7 +23,8 @@ impl Status {
     pub fn label(self) -> &'static str {
         match self {
             Self::Reproduces => "✓ reproduces",
-            Self::Differs => "✗ differs",
+            Self::Differs => "✗ this run differs",
+            Self::PaperMisprint => "⚠ paper misprint",
             Self::NotComparable => "– not comparable",
         }
     }
@@ -29,6 +33,7 @@ impl Status {
         match self {
             Self::Reproduces => "ok",
             Self::Differs => "bad",
+            Self::PaperMisprint => "misprint",
             Self::NotComparable => "na",
         }
     }

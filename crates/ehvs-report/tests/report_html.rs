@@ -53,13 +53,13 @@ fn sample_report() -> Report {
     Report::new("ehvs demo: a < b & µ ± 1 %")
         .intro("Intro with <tags> & \"quotes\" and 'apostrophes', µs and ±.")
         .section(
-            Section::new("2. Feedforward <compensation>")
+            Section::new("Feedforward <compensation>")
                 .paragraph("p1")
                 .figure("fig03")
                 .figure("fig05"),
         )
         .section(
-            Section::new("4. Feedback")
+            Section::new("Feedback")
                 .table(table)
                 .warning("The paper does not reproduce here because ‖W_S S‖∞ = 1.04 > 1.")
                 .note("A note.")
@@ -134,10 +134,10 @@ fn text_everywhere_is_escaped_and_round_trips() {
     for want in [
         "ehvs demo: a < b & µ ± 1 %",
         "Intro with <tags> & \"quotes\" and 'apostrophes', µs and ±.",
-        "2. Feedforward <compensation>",
+        "1. Feedforward <compensation>",
         "Quantity <unit>",
         "Paper & run",
-        "✗ differs: gains < spec & violate (24)",
+        "✗ this run differs: gains < spec & violate (24)",
         "data/<prbs>.csv",
         "ehvs demo --out r & echo <x>",
         "Loop v against y & <more>.",
@@ -243,4 +243,22 @@ fn blocks_render_in_order_and_rendering_is_deterministic() {
     );
     assert!(html.find("first").unwrap() < a && a < fig && fig < o);
     assert_eq!(html, render_html(&report, &f).unwrap());
+}
+
+/// Issue 18: sections are numbered once, by the renderer, the same in the
+/// contents and in the headings (the contents showed "2. 2. Feedforward…"
+/// for a heading that carried its own number, none for the others).
+#[test]
+fn sections_are_numbered_once_in_contents_and_headings() {
+    let html = render_html(&sample_report(), &rendered(&figs())).unwrap();
+    for want in [
+        "<a href=\"#section-1\">1. Feedforward &lt;compensation&gt;</a>",
+        "<h2>1. Feedforward &lt;compensation&gt;</h2>",
+        "<h2>2. Feedback</h2>",
+    ] {
+        assert!(html.contains(want), "missing {want}");
+    }
+    assert!(
+        html.contains("nav.toc ol { margin: 0.2rem 0; padding-left: 0.4rem; list-style: none; }")
+    );
 }
