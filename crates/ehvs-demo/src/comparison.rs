@@ -19,6 +19,7 @@
 //! noise rejection: of the injected noise's RMS above the design cutoff,
 //! at most [`NOISE_TRANSMISSION_LIMIT`] reaches the true flow.
 
+use ehvs_report::format_sig;
 use serde::Serialize;
 
 use super::DemoRun;
@@ -420,8 +421,11 @@ fn section4_rows(run: &DemoRun, rows: &mut Vec<Row>) {
             Verdict::Differs
         },
         format!(
-            "k_p = {:.6}, k_i = {:.6} 1/s, k_d = {:.3e} s, max Re λ = {:.6} rad/s",
-            d.gains.kp, d.gains.ki, d.gains.kd, d.check.max_pole_re
+            "k_p = {:.6}, k_i = {:.6} 1/s, k_d = {} s, max Re λ = {:.6} rad/s",
+            d.gains.kp,
+            d.gains.ki,
+            format_sig(d.gains.kd, 4),
+            d.check.max_pole_re
         ),
     ));
 }
@@ -452,7 +456,7 @@ fn section5_rows(run: &DemoRun, rows: &mut Vec<Row>) {
         S,
         "Valve-command power above 1 Hz, cascade / parallel (V²)",
         "chatter in cascade, none in parallel (Figs. 15a, 16a)",
-        RunValue::Text(format!("{:.3e} / {:.3e}", c.control_hf_power_v2, p.control_hf_power_v2)),
+        RunValue::Text(format!("{} / {}", format_sig(c.control_hf_power_v2, 4), format_sig(p.control_hf_power_v2, 4))),
         if power_ok { Verdict::Reproduces } else { Verdict::Differs },
         format!(
             "{:.1}× in cascade (total variation {:.1}×): an envelope switch moves v by only {:.3} V with this inverse model{}",
@@ -469,8 +473,11 @@ fn section5_rows(run: &DemoRun, rows: &mut Vec<Row>) {
         "The same two with the rig's built-in Φ̂⁻¹ (fitted on noise-free data): switches; power above 1 Hz (V²), cascade / parallel",
         "chatter in cascade, none in parallel",
         RunValue::Text(format!(
-            "{} / {}; {:.3e} / {:.3e}",
-            bc.envelope_switches, bp.envelope_switches, bc.control_hf_power_v2, bp.control_hf_power_v2
+            "{} / {}; {} / {}",
+            bc.envelope_switches,
+            bp.envelope_switches,
+            format_sig(bc.control_hf_power_v2, 4),
+            format_sig(bp.control_hf_power_v2, 4)
         )),
         if bi.switch_ratio >= CHATTER_RATIO && bi.hf_power_ratio >= CHATTER_POWER_RATIO { Verdict::Reproduces } else { Verdict::Differs },
         format!("{:.0}× the switches and {:.0}× the power in cascade; {:.3} V per switch", bi.switch_ratio, bi.hf_power_ratio, bi.cascade_jump_v),

@@ -568,7 +568,15 @@ fn fig17b(run: &DemoRun) -> Figure {
 fn fig_c1(run: &DemoRun) -> Figure {
     let fit = &run.section2.fit;
     let mut panel = Panel::new("Best objective L of eq. (6)").y_log();
+    let last = |r: &ehvs::ident::hysteresis::SwarmRun| {
+        r.history.last().map_or(0.0, |p| p.iteration as f64)
+    };
+    let end = fit.runs.iter().map(last).fold(1.0_f64, f64::max);
+    // Each run's polish dot a little right of the last iteration, in the
+    // run's colour, and the x axis wide enough to show them all.
+    let step = 0.03 * end;
     for (i, r) in fit.runs.iter().enumerate() {
+        let c = [color::BLUE, color::GREEN, color::PURPLE, color::SKY][i % 4];
         let name = if fit.runs.len() == 1 {
             "CNT-PSO best".to_owned()
         } else {
@@ -576,22 +584,26 @@ fn fig_c1(run: &DemoRun) -> Figure {
         };
         panel = panel.series(
             Series::line(
-                name,
+                name.clone(),
                 r.history.iter().map(|p| p.iteration as f64).collect(),
                 r.history.iter().map(|p| p.best_cost).collect(),
             )
-            .color([color::BLUE, color::GREEN, color::PURPLE, color::SKY][i % 4]),
+            .color(c),
         );
-        let end = r.history.last().map_or(0.0, |p| p.iteration as f64);
         panel = panel.series(
-            Series::points("after Nelder–Mead polish", vec![end], vec![r.objective])
-                .color(color::BLACK)
-                .width(3),
+            Series::points(
+                format!("{name} after Nelder–Mead polish"),
+                vec![end + step * (i + 1) as f64],
+                vec![r.objective],
+            )
+            .color(c)
+            .width(3),
         );
     }
+    let x_hi = end + step * (fit.runs.len() + 2) as f64;
     Figure::new("figC1", "Convergence of the inverse-model fit (6)")
         .caption(format!(
-            "Best eq. (6) objective per CNT-PSO iteration ({} particles, ring topology, fit seed {}; {} independent run(s), the best kept), and after each run's Nelder–Mead polish (dots): L = {:.4}, {} evaluations in all.",
+            "Best eq. (6) objective per CNT-PSO iteration ({} particles, ring topology, fit seed {}; {} independent run(s), the best kept), and after each run's Nelder–Mead polish (dots in the run's colour, drawn just right of its last iteration): L = {:.4}, {} evaluations in all.",
             particles(fit.runs.first().map_or(&[][..], |r| &r.history)),
             fit.seed,
             fit.runs.len(),
@@ -599,6 +611,7 @@ fn fig_c1(run: &DemoRun) -> Figure {
             fit.evaluations
         ))
         .x_label("Iteration")
+        .x_range(0.0, x_hi)
         .panel(panel)
 }
 

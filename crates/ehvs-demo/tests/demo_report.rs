@@ -165,6 +165,17 @@ fn results_json_holds_the_seed_and_every_table_row() {
     // 0.5/0.01² = 5000), not a deviation of this run.
     let misprint = rows.iter().find(|r| r["paper"] == "5002").unwrap();
     assert_eq!(misprint["verdict"], "paper_misprint", "{misprint}");
+    // Issue 18: one number notation in the table (×10ⁿ, as the numeric
+    // cells), never Rust's `1.234e-4` in a text cell.
+    for row in rows {
+        if let Some(t) = row["run"].as_str() {
+            let b = t.as_bytes();
+            let e_notation = b.windows(3).any(|w| {
+                w[0].is_ascii_digit() && w[1] == b'e' && (w[2] == b'-' || w[2].is_ascii_digit())
+            });
+            assert!(!e_notation, "{t}");
+        }
+    }
     // The paper's printed gains: computed norms above 1, as the design
     // helper certifies (1.0000381598, 1.0000530836; see design::check).
     let pg = &v["section4"]["paper_case"]["paper_gains"];
