@@ -193,8 +193,8 @@ fn the_experiments_run_again_from_the_cli() {
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     let tri_seed = seeds["triangle_rig"].as_u64().unwrap().to_string();
     let prbs_seed = seeds["prbs_rig"][0].as_u64().unwrap().to_string();
-    assert!(html.contains(&format!("--seed {tri_seed} --out tri_run.csv")));
-    assert!(html.contains(&format!("--seed {prbs_seed} --out prbs01.csv")));
+    assert!(html.contains(&format!("--seed {tri_seed} --out my_valve/tri_run.csv")));
+    assert!(html.contains(&format!("--seed {prbs_seed} --out my_valve/prbs01.csv")));
     let p = |f: &str| out.join(f).to_str().unwrap().to_owned();
     let w = |f: &str| tmp.path().join(f).to_str().unwrap().to_owned();
     for args in [
