@@ -14,7 +14,7 @@
 //!   `python3 crates/ehvs-lti/tests/refs/make_refs.py > crates/ehvs-lti/tests/refs/hinf_refs.rs`
 
 use ehvs_lti::{
-    C2dMethod, DMatrix, HinfOptions, HinfStop, LtiError, Poly, Ss, Tf, c2d, hinf_norm,
+    C2dMethod, DMatrix, HinfOptions, HinfStop, LtiError, Poly, Ss, Stability, Tf, c2d, hinf_norm,
     hinf_norm_tf, linf_norm, linf_norm_tf,
 };
 use num_complex::Complex64;
@@ -451,4 +451,136 @@ proptest! {
         let nd = hinf_norm(&gd, &opts()).unwrap();
         prop_assert!(rel(nd.value, n.value) < 1e-9, "discrete {} vs {}", nd.value, n.value);
     }
+}
+
+/// Issue 18: `G(s/α)` for `G = 1/(s² + 0.2s + 1)` with α = 1e-100
+/// (closed form: the peak of a second-order lag is `1/(2ζ√(1−ζ²))`, here
+/// ζ = 0.1, at `ω = α·√(1 − 2ζ²)`), and `1/(s + 1)` written with
+/// coefficients near 1e160 (norm 1 at ω = 0). The first gave 5.01886
+/// (the squares |D|² underflowed), the second an error (they overflowed).
+#[test]
+fn extreme_frequency_and_coefficient_scales() {
+    let z = 0.1_f64;
+    let want = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
+    let g = Tf::new([1e-200], [1.0, 2e-101, 1e-200]).unwrap();
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    assert!(rel(n.value, want) < REL_GOAL, "{} vs {want}", n.value);
+    let w_peak = 1e-100 * (1.0 - 2.0 * z * z).sqrt();
+    assert!(rel(n.peak_rad_s, w_peak) < 1e-7, "{}", n.peak_rad_s);
+    let g = Tf::new([1e160, 2e160], [1e160, 3e160, 2e160]).unwrap();
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    assert!(rel(n.value, 1.0) < REL_GOAL, "{}", n.value);
+    assert!(n.peak_rad_s.abs() < f64::MIN_POSITIVE, "{}", n.peak_rad_s);
+    // Discrete: 0.1/(z − 0.9) (norm 1 at ω = 0) with every coefficient
+    // times 1e300.
+    let g = Tf::discrete([0.1e300], [1e300, -0.9e300], 0.01).unwrap();
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    assert!(rel(n.value, 1.0) < REL_GOAL, "{}", n.value);
+}
+
+/// `g` with every coefficient times `β` (the same function) and with
+/// frequency scaled by `α`: `G(s/α)` written as the issue's example is,
+/// the coefficient of `sᵏ` times `α^(n−k)` (`n` the degree of the
+/// denominator, whose leading coefficient thus stays as it was), each
+/// rounded to the nearest double.
+fn rescaled(g: &Tf, alpha: f64, beta: f64) -> Tf {
+    let n = g.den().degree() as i32;
+    let f = |c: &[f64]| -> Vec<f64> {
+        let m = (c.len() - 1) as i32;
+        c.iter()
+            .enumerate()
+            .map(|(i, &v)| v * beta * alpha.powi(n - (m - i as i32)))
+            .collect()
+    };
+    Tf::new(f(g.num().coeffs()), f(g.den().coeffs())).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0xE45C_0018), failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Issue 18: ‖G(s/α)‖∞ = ‖G‖∞ for frequency scales α as far as the
+    /// coefficients stay within about 1e±260, the peak moves to α·ω*.
+    #[test]
+    fn norm_is_invariant_under_frequency_scaling(g in stable_tf(), t in -1.0f64..1.0) {
+        let n = hinf_norm_tf(&g, &opts()).unwrap();
+        let deg = g.den().degree().max(1) as f64;
+        let alpha = 10f64.powf(t * 240.0 / deg);
+        let s = hinf_norm_tf(&rescaled(&g, alpha, 1.0), &opts()).unwrap();
+        prop_assert!(rel(s.value, n.value) < REL_GOAL, "alpha {alpha:e}: {} vs {}", s.value, n.value);
+        if s.peak_rad_s.is_finite() {
+            let at = g.freq_response(s.peak_rad_s / alpha).norm();
+            prop_assert!(rel(at, n.value) < REL_GOAL, "at {}: {at} vs {}", s.peak_rad_s, n.value);
+        }
+    }
+
+    /// Issue 18: multiplying numerator and denominator by the same β
+    /// changes nothing, for β from 1e-250 to 1e250.
+    #[test]
+    fn norm_is_invariant_under_coefficient_scaling(g in stable_tf(), lb in -250.0f64..250.0) {
+        let n = hinf_norm_tf(&g, &opts()).unwrap();
+        let s = hinf_norm_tf(&rescaled(&g, 1.0, 10f64.powf(lb)), &opts()).unwrap();
+        prop_assert!(rel(s.value, n.value) < REL_GOAL, "beta 1e{lb}: {} vs {}", s.value, n.value);
+        // The peak frequency of a flat peak is ill-conditioned; the gain there is not.
+        if s.peak_rad_s.is_finite() {
+            let at = g.freq_response(s.peak_rad_s).norm();
+            prop_assert!(rel(at, n.value) < REL_GOAL, "at {}: {at} vs {}", s.peak_rad_s, n.value);
+        }
+    }
+}
+
+/// `(x − r)^n` (highest power first), expanded in floating point.
+fn power_of_linear(r: f64, n: usize) -> Vec<f64> {
+    let mut c = vec![1.0_f64];
+    for _ in 0..n {
+        let mut next = c.clone();
+        next.push(0.0);
+        for i in 1..next.len() {
+            next[i] -= r * c[i - 1];
+        }
+        c = next;
+    }
+    c
+}
+
+/// Issue 18: stability is decided without computed roots, and never
+/// wrongly. s² + 1e-12 s + 1 is stable (Routh: positive coefficients, degree
+/// 2), with the norm 1/(2ζ√(1 − ζ²)), ζ = 5e-13 (closed form). The doubles
+/// of (z − 0.9)²⁰ and (s + 1)²⁰⁰ written out as coefficients are NOT stable
+/// polynomials (exact rational Routh / Schur–Cohn and mpmath roots in
+/// `tests/refs/stability_refs.py`: a root at |z| = 1.208), while the
+/// decimals they round are: undecided, never "unstable" or "stable".
+#[test]
+fn stability_is_certified_without_roots() {
+    let g = Tf::new([1.0], [1.0, 1e-12, 1.0]).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Stable);
+    let n = hinf_norm_tf(&g, &opts()).unwrap();
+    let z = 5e-13_f64;
+    let want = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
+    assert!(rel(n.value, want) < 1e-9, "{} vs {want}", n.value);
+
+    let den = power_of_linear(0.9, 20);
+    let g = Tf::discrete([1.0], den, 0.1).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Undecided);
+    assert!(matches!(
+        hinf_norm_tf(&g, &opts()),
+        Err(LtiError::StabilityUndecided { .. })
+    ));
+    let den = power_of_linear(-1.0, 200);
+    let g = Tf::new([1.0], den).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Undecided);
+    // Low powers are decided: (z − 0.9)⁵, (s + 1)¹⁰ stable, (z − 1.1)³
+    // and (s − 1e-9)(s + 1) not.
+    let g = Tf::discrete([1.0], power_of_linear(0.9, 5), 0.1).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Stable);
+    assert!(hinf_norm_tf(&g, &opts()).is_ok());
+    let g = Tf::new([1.0], power_of_linear(-1.0, 10)).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Stable);
+    let g = Tf::discrete([1.0], power_of_linear(1.1, 3), 0.1).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Unstable);
+    assert!(matches!(
+        hinf_norm_tf(&g, &opts()),
+        Err(LtiError::Unstable { .. })
+    ));
+    let g = Tf::new([1.0], [1.0, 1.0 - 1e-9, -1e-9]).unwrap();
+    assert_eq!(g.stability().unwrap(), Stability::Unstable);
 }

@@ -69,8 +69,9 @@ mod siso;
 
 use num_complex::Complex64;
 
-use crate::domain::boundary_margin;
+use crate::domain::{boundary_margin, least_stable};
 use crate::poly::bilinear_coeffs;
+use crate::stability::Stability;
 use crate::{LtiError, Ss, Tf};
 
 /// Options of [`hinf_norm`] and [`linf_norm`].
@@ -204,9 +205,12 @@ pub fn linf_norm(sys: &Ss, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
 
 /// The H∞ norm of a stable SISO transfer function (continuous or
 /// discrete), through the scalar level set (see the module docs).
+/// Stability is decided by [`Tf::stability`] (Routh or Schur–Cohn in
+/// interval arithmetic), not by the computed poles.
 ///
 /// # Errors
-/// As [`hinf_norm`].
+/// [`LtiError::StabilityUndecided`] when rounding leaves stability open;
+/// otherwise as [`hinf_norm`].
 ///
 /// # Example
 /// ```
@@ -222,7 +226,22 @@ pub fn linf_norm(sys: &Ss, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
 pub fn hinf_norm_tf(sys: &Tf, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
     opts.validate()?;
     let poles = sys.poles()?;
-    check_poles(&poles, sys.dt(), opts.boundary_tol, true)?;
+    match sys.stability()? {
+        Stability::Stable => {}
+        // The computed poles only name the offender (and tell the boundary
+        // from the outside); they do not decide.
+        Stability::Unstable => {
+            check_poles(&poles, sys.dt(), opts.boundary_tol, true)?;
+            return Err(LtiError::Unstable {
+                pole: least_stable(&poles, sys.dt()).unwrap_or_default(),
+            });
+        }
+        Stability::Undecided => {
+            return Err(LtiError::StabilityUndecided {
+                pole: least_stable(&poles, sys.dt()).unwrap_or_default(),
+            });
+        }
+    }
     siso::norm(sys, &poles, opts)
 }
 
@@ -234,7 +253,11 @@ pub fn hinf_norm_tf(sys: &Tf, opts: &HinfOptions) -> Result<HinfNorm, LtiError> 
 pub fn linf_norm_tf(sys: &Tf, opts: &HinfOptions) -> Result<HinfNorm, LtiError> {
     opts.validate()?;
     let poles = sys.poles()?;
-    check_poles(&poles, sys.dt(), opts.boundary_tol, false)?;
+    // Certified stable: no pole on the boundary, whatever the computed
+    // poles say.
+    if sys.stability()? != Stability::Stable {
+        check_poles(&poles, sys.dt(), opts.boundary_tol, false)?;
+    }
     siso::norm(sys, &poles, opts)
 }
 
@@ -531,18 +554,100 @@ pub(crate) fn frequency_scale(poles: &[Complex64]) -> f64 {
     if k == 0 { 1.0 } else { (s / k as f64).exp() }
 }
 
+/// `⌊log2 |x|⌋` of a finite nonzero `x` (subnormals included).
+pub(crate) fn exponent2(x: f64) -> i64 {
+    let bits = x.abs().to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i64;
+    if e == 0 {
+        // Subnormal: 2^-1074 · mantissa.
+        let m = bits & ((1 << 52) - 1);
+        -1074 + (63 - i64::from(m.leading_zeros()))
+    } else {
+        e - 1023
+    }
+}
+
+/// `x·2^e`, exact unless the result over- or underflows: the factor is
+/// applied in steps that each stay inside the doubles, moving
+/// monotonically towards the result.
+pub(crate) fn scale2(mut x: f64, mut e: i64) -> f64 {
+    const STEP: i64 = 1000;
+    let big = f64::from_bits(((1023 + STEP) as u64) << 52);
+    let small = f64::from_bits(((1023 - STEP) as u64) << 52);
+    while e > STEP && x.is_finite() && x != 0.0 {
+        x *= big;
+        e -= STEP;
+    }
+    while e < -STEP && x != 0.0 {
+        x *= small;
+        e += STEP;
+    }
+    if e == 0 {
+        x
+    } else {
+        // |e| <= 1000: one exact power of two.
+        x * f64::from_bits(((1023 + e) as u64) << 52)
+    }
+}
+
+/// `c_i·σ^i·2^(−E)` with `σ = m·2^k` (`c` lowest power first; `m = 1`,
+/// `k = 0` for no frequency scaling) and `E`, the largest
+/// `⌊log2 |c_i·σ^i|⌋`, so that the result's largest magnitude lies in
+/// `[1, 2)`. `σ^i` is formed as `m^i` (repeated products) times `2^(k·i)`,
+/// so no intermediate over- or underflows and, where `c_i·σ^i` is a normal
+/// double, the result is exactly a power of two times it. An all-zero `c`
+/// gives itself and `E = 0`.
+pub(crate) fn normalise2(c: &[f64], m: f64, k: i64) -> (Vec<f64>, i64) {
+    let mut f = 1.0;
+    let cm: Vec<f64> = c
+        .iter()
+        .map(|&v| {
+            let r = v * f;
+            f *= m;
+            r
+        })
+        .collect();
+    let top = cm
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0 && v.is_finite())
+        .map(|(i, v)| exponent2(*v) + k * i as i64)
+        .max();
+    match top {
+        None => (cm, 0),
+        Some(e) => (
+            cm.iter()
+                .enumerate()
+                .map(|(i, &v)| scale2(v, k * i as i64 - e))
+                .collect(),
+            e,
+        ),
+    }
+}
+
 /// A SISO transfer function as both level-set engines see it: its
 /// continuous equivalent (itself, or the bilinear image s = (z − 1)/(z + 1)
-/// of a discrete one), with the frequency scaled by `1/σ`.
+/// of a discrete one), with the frequency scaled by `1/σ` and numerator and
+/// denominator each scaled to a largest coefficient in `[1, 2)`:
+/// `G_c(jσν) = 2^gain_log2 · ns(jν)/ds(jν)`. The powers of `σ` are formed
+/// without over- or underflow ([`normalise2`]), so neither the
+/// coefficients' magnitudes nor the frequency scale reach the squares
+/// `|N|²`, `|D|²` of the level set (which overflowed near 1e160 and
+/// underflowed below 1e-81 rad/s); in the ordinary range the polynomials
+/// are exactly powers of two times the unnormalised ones.
 pub(crate) struct ScaledSiso {
-    /// Numerator in the scaled variable, lowest power first.
+    /// Numerator in the scaled variable, lowest power first, normalised.
     pub ns: Vec<f64>,
-    /// Denominator in the scaled variable, lowest power first.
+    /// Denominator in the scaled variable, lowest power first, normalised.
     pub ds: Vec<f64>,
+    /// `log2` of the gain the normalisation took out.
+    pub gain_log2: i64,
     /// Poles of the continuous equivalent (unscaled).
     pub poles_c: Vec<Complex64>,
     /// The frequency scale σ ([`frequency_scale`] of `poles_c`).
     pub sigma: f64,
+    /// `round(log2 σ)`.
+    pub sigma_log2: i64,
 }
 
 impl ScaledSiso {
@@ -550,35 +655,33 @@ impl ScaledSiso {
     /// system's sample time and its poles.
     pub(crate) fn new(num: &[f64], den: &[f64], dt: Option<f64>, poles: &[Complex64]) -> Self {
         let n = den.len() - 1;
+        let (num0, a0) = normalise2(num, 1.0, 0);
+        let (den0, b0) = normalise2(den, 1.0, 0);
         // Continuous-equivalent polynomials, lowest power first.
         let (nc, dc, poles_c): (Vec<f64>, Vec<f64>, Vec<Complex64>) = match dt {
             None => (
-                num.iter().rev().copied().collect(),
-                den.iter().rev().copied().collect(),
+                num0.iter().rev().copied().collect(),
+                den0.iter().rev().copied().collect(),
                 poles.to_vec(),
             ),
             Some(_) => (
-                bilinear_coeffs(num, n),
-                bilinear_coeffs(den, n),
+                bilinear_coeffs(&num0, n),
+                bilinear_coeffs(&den0, n),
                 poles.iter().map(|&z| bilinear_pole(z)).collect(),
             ),
         };
         let sigma = frequency_scale(&poles_c);
-        let scale = |c: &[f64]| -> Vec<f64> {
-            let mut f = 1.0;
-            c.iter()
-                .map(|&v| {
-                    let r = v * f;
-                    f *= sigma;
-                    r
-                })
-                .collect()
-        };
+        let k = sigma.log2().round() as i64;
+        let m = scale2(sigma, -k);
+        let (ns, en) = normalise2(&nc, m, k);
+        let (ds, ed) = normalise2(&dc, m, k);
         Self {
-            ns: scale(&nc),
-            ds: scale(&dc),
+            ns,
+            ds,
+            gain_log2: a0 - b0 + en - ed,
             poles_c,
             sigma,
+            sigma_log2: k,
         }
     }
 }
