@@ -1,12 +1,21 @@
 #!/usr/bin/env bash
-# Loads the live dashboard in headless Chromium while a demo run goes on
-# (crates/ehvs-live/examples/live_demo.rs, 10 Hz for 20 s) and checks that
+# Loads the live dashboard in headless Chromium during a run and checks that
 #   1. the three charts drew (data-points > 0, a non-empty y path), and
 #   2. two DOM dumps taken one second apart differ in their plotted data
 #      (the last cycle drawn and the y path),
 # then keeps a screenshot of the page (1600x1000, taken after the second dump).
 #
-#   scripts/check-dashboard.sh [SCREENSHOT.png]     (default: target/dashboard.png)
+#   scripts/check-dashboard.sh [SCREENSHOT.png]        (default: target/dashboard.png)
+#       a synthetic run (crates/ehvs-live/examples/live_demo.rs, 10 Hz for 20 s)
+#   scripts/check-dashboard.sh --rig [SCREENSHOT.png]
+#       `ehvs run --modbus` against `ehvs rig-server` (the README's screenshot,
+#       docs/dashboard.png): both at time scale 2, the default triangle
+#       reference over its full 100 s period (50 s of wall time), the
+#       controller files of crates/ehvs-conformance/examples/controller_files.rs
+#       (the built-in rig's inverse model, the paper's PID gains), on free
+#       loopback ports. The dumps and the screenshot are taken about 40 s in
+#       (rig time ~80 s); then the run must end with exit status 0, no io
+#       errors and no sample slips.
 #
 # Skips (exit 0) where `chromium` is not installed (Debian: apt-get install
 # -y chromium). Needs python3 (standard library only). Only loopback is
@@ -24,6 +33,11 @@
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
+mode=demo
+if [ "${1:-}" = --rig ]; then
+    mode=rig
+    shift
+fi
 shot=${1:-target/dashboard.png}
 
 if ! command -v chromium >/dev/null 2>&1; then
@@ -32,30 +46,72 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 
 command -v python3 >/dev/null || { echo "check-dashboard: python3 not found" >&2; exit 2; }
-cargo build --release -q -p ehvs-live --example live_demo
 work=$(mktemp -d)
-demo_pid=
+pids=()
 cleanup() {
-    [ -n "$demo_pid" ] && kill "$demo_pid" 2>/dev/null || true
+    for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
     rm -rf "$work"
 }
 trap cleanup EXIT
 
-target/release/examples/live_demo --addr 127.0.0.1:0 --hz 10 --seconds 20 --linger 15 \
-    >"$work/demo.out" 2>"$work/demo.err" &
-demo_pid=$!
-url=
-for _ in $(seq 100); do
-    url=$(head -n1 "$work/demo.out" 2>/dev/null || true)
-    [ -n "$url" ] && break
-    sleep 0.1
-done
-case "$url" in
-    http://127.0.0.1:*/) ;;
-    *) echo "check-dashboard: the demo did not start: $(cat "$work/demo.err")" >&2; exit 1 ;;
-esac
-echo "check-dashboard: demo at $url ($(sed -n 2p "$work/demo.out"))"
-sleep 3
+if [ "$mode" = demo ]; then
+    cargo build --release -q -p ehvs-live --example live_demo
+    target/release/examples/live_demo --addr 127.0.0.1:0 --hz 10 --seconds 20 --linger 15 \
+        >"$work/demo.out" 2>"$work/demo.err" &
+    pids+=("$!")
+    url=
+    for _ in $(seq 100); do
+        url=$(head -n1 "$work/demo.out" 2>/dev/null || true)
+        [ -n "$url" ] && break
+        sleep 0.1
+    done
+    case "$url" in
+        http://127.0.0.1:*/) ;;
+        *) echo "check-dashboard: the demo did not start: $(cat "$work/demo.err")" >&2; exit 1 ;;
+    esac
+    echo "check-dashboard: demo at $url ($(sed -n 2p "$work/demo.out"))"
+    sleep 3
+else
+    cargo build --release -q -p ehvs-cli
+    cargo build --release -q -p ehvs-conformance --example controller_files
+    target/release/examples/controller_files "$work" >/dev/null
+    scale=2
+    target/release/ehvs rig-server --listen 127.0.0.1:0 --time-scale "$scale" \
+        >"$work/srv.out" 2>"$work/srv.err" &
+    pids+=("$!")
+    addr=
+    for _ in $(seq 100); do
+        addr=$(sed -n '1s/.*listening on //p' "$work/srv.out" 2>/dev/null || true)
+        [ -n "$addr" ] && break
+        sleep 0.1
+    done
+    case "$addr" in
+        127.0.0.1:*) ;;
+        *) echo "check-dashboard: rig-server did not start: $(cat "$work/srv.err")" >&2; exit 1 ;;
+    esac
+    # Run from $work, so that the page names the files as the README does.
+    run_args=(run --modbus "$addr" --inverse inverse.toml --pid pid.toml
+              --time-scale "$scale" --duration 100 --dashboard 127.0.0.1:0)
+    echo "check-dashboard: ehvs rig-server --listen $addr --time-scale $scale"
+    echo "check-dashboard: ehvs ${run_args[*]}"
+    ehvs=$PWD/target/release/ehvs
+    (cd "$work" && exec "$ehvs" "${run_args[@]}" >run.out 2>run.err) &
+    run_pid=$!
+    pids+=("$run_pid")
+    url=
+    for _ in $(seq 100); do
+        url=$(sed -n 's/^dashboard: //p' "$work/run.err" | head -n1)
+        [ -n "$url" ] && break
+        sleep 0.1
+    done
+    case "$url" in
+        http://127.0.0.1:*/) ;;
+        *) echo "check-dashboard: ehvs run did not serve a dashboard: $(cat "$work/run.err")" >&2; exit 1 ;;
+    esac
+    echo "check-dashboard: dashboard at $url"
+    # The dumps come 3.5 s after the browser opens the page: ~40 s into the run.
+    sleep 36
+fi
 
 chrome_flags=(--headless --no-sandbox --disable-gpu --hide-scrollbars --no-first-run
               --window-size=1600,1000 --user-data-dir="$work/profile")
@@ -154,6 +210,18 @@ if fail:
     sys.exit("check-dashboard: FAILED: " + "; ".join(fail))
 print("check-dashboard: charts drew and moved between the dumps")
 PY
+
+if [ "$mode" = rig ]; then
+    rc=0
+    wait "$run_pid" || rc=$?
+    grep -E "^ehvs run:|io errors|sample slips|final safe command|tracking_(rms|max)" "$work/run.out" \
+        | sed 's/^/check-dashboard: run: /'
+    if [ "$rc" -ne 0 ] || ! grep -q "^io errors: 0 cycles" "$work/run.out" \
+        || ! grep -q "^sample slips: 0$" "$work/run.out"; then
+        echo "check-dashboard: FAILED: the run ended with exit status $rc: $(cat "$work/run.err")" >&2
+        exit 1
+    fi
+fi
 
 mkdir -p "$(dirname "$shot")"
 cp "$work/cdp.png" "$shot"
