@@ -3,71 +3,9 @@
 //! expressed through the same types as any other profile
 //! ([`native_profile`], the file `profiles/ehvs-native.toml`), plus the
 //! device-information block that identifies an ehvs rig.
-//!
-//! Unit id [`UNIT_ID`] (the server answers it alone). Addresses are 0-based
-//! protocol addresses (in the "4xxxx / 3xxxx" notation of PLC manuals,
-//! holding register 0 is 40001 and input register 0 is 30001). A 32-bit
-//! value spans two registers, high word first.
-//!
-//! # Holding registers (read FC 03, write FC 06 or FC 16)
-//!
-//! | address | name | type | meaning |
-//! |---|---|---|---|
-//! | 0 | [`HR_VALVE_COMMAND`] | i16 | valve command, counts over ±10 V: `counts = round(v · 32767 / 10)`, one count 305.19 µV; −32768 is out of range |
-//!
-//! This is what a 16-bit ±10 V analog output module takes (the paper's NI
-//! 9263, Table 1), and the count mapping is [`Dac16`]'s. A write of −32768
-//! (0x8000) is refused with exception 03 (illegal data value), one to any
-//! other address with 02 (illegal data address); neither changes anything.
-//!
-//! # Input registers (read FC 04)
-//!
-//! | address | name | type | meaning |
-//! |---|---|---|---|
-//! | 0 | [`IR_FLOW`] | i16 | measured flow, counts over ±flow full scale (register 7): `y = counts · FS / 32767`; default FS 40 L/min, one count 1.2207 mL/min |
-//! | 1 | [`IR_STATUS`] | u16 | status bits, below |
-//! | 2–3 | [`IR_SAMPLE`] | u32 | sample counter k of the flow reading, high word first; 0 at rest before the first command, +1 per rig step, wraps at 2³² |
-//! | 4 | [`IR_APPLIED_COMMAND`] | i16 | the command counts the rig held over the step that produced the reading |
-//! | 5 | [`IR_MAGIC`] | u16 | [`MAGIC`] = 0x4548 ("EH") |
-//! | 6 | [`IR_VERSION`] | u16 | [`VERSION`] of this map |
-//! | 7 | [`IR_FLOW_FULL_SCALE`] | u16 | flow full scale FS, 0.01 L/min (4000 = 40 L/min) |
-//! | 8 | [`IR_COMMAND_FULL_SCALE`] | u16 | command full scale, 0.01 V (1000 = 10 V) |
-//! | 9–10 | [`IR_RIG_TS`] | u32 | the rig's sample time, µs (rig time) |
-//! | 11–12 | [`IR_TICK`] | u32 | the rig's wall-clock step period, µs (sample time / time scale) |
-//!
-//! Registers 0–4 are the process image a client reads every cycle, in one
-//! request, so the flow, its status and its sample number always belong
-//! together (the server fills them under one lock). Registers 5–12 are the
-//! device information a client reads once when it connects
-//! ([`DeviceInfo`]); a profile with `[identity]` carries the same block.
-//!
-//! ## Flow scaling
-//! The flow counts are the rig's ADC counts: the sensor (Hydrotechnik
-//! QG200, 0.03–40 L/min) has a 0–10 V transmitter, 4 L/min per V, read by a
-//! 16-bit ±10 V input (NI 9223), so FS = 10 V · 4 L/min/V = 40 L/min and
-//! negative flow reads negative. A rig with another sensor scaling
-//! publishes its own FS in register 7 (a whole number of 0.01 L/min), and
-//! the client uses it in place of the profile's ±40 L/min.
-//!
-//! ## Status bits (register 1)
-//!
-//! | bit | name | set when |
-//! |---|---|---|
-//! | 0 | [`STATUS_RUNNING`] | the rig advances (from the first command write of a session on) |
-//! | 1 | [`STATUS_ADC_CLIPPED`] | the reading is beyond the ADC range (clipped at ±FS) |
-//! | 2 | [`STATUS_BELOW_MIN_FLOW`] | the true flow was below the meter's minimum and read as 0 |
-//! | 3 | [`STATUS_DAC_CLAMPED`] | the applied command was clamped by the analog output |
-//! | 4 | [`STATUS_WATCHDOG`] | the command watchdog expired: the rig holds the safe command (cleared by the next accepted write) |
-//! | 5–15 | reserved | never |
-//!
-//! # What a client refuses
-//! The native profile refuses a reading with bit 1 (the flow is only known
-//! to be beyond full scale), bit 4 (the rig did not hold the client's
-//! command) or a reserved bit, and flow or applied-command counts of
-//! −32768. [`DeviceInfo::decode`] refuses a wrong magic or version and zero
-//! scales.
-//!
-//! Version 2 of the map added bit 4; version 1 had no watchdog.
+#![doc = ""]
+// The map itself is REGISTERS.md, its one description (the README links to it).
+#![doc = include_str!("../REGISTERS.md")]
 
 use ehvs_core::actuator::Dac16;
 
