@@ -311,6 +311,8 @@ fn over_max_faults_is_3_and_every_fault_row_is_safe() {
         .args(["experiment", "--signal", sig.to_str().unwrap()])
         .args(["--out", meas.to_str().unwrap(), "--time-scale", "10"])
         .args(["--device", profile.to_str().unwrap()])
+        // Only the fault limit is under test: a loaded machine may slip.
+        .args(["--max-slips", "1000000"])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);

@@ -103,7 +103,9 @@ fn run_and_experiment_over_rtu_on_a_pty_pair() {
     // is flagged and safe; there are few.
     let faults = rows.iter().filter(|r| r.io_error).count();
     assert!(faults <= 5, "{faults} faulted rows\n{stdout}");
-    assert!(rows.iter().all(|r| r.io_error == r.y.is_none()));
+    // A missing reading is a fault; a failed write after a good read is a
+    // fault with its reading kept.
+    assert!(rows.iter().all(|r| r.y.is_some() || r.io_error));
     assert!(
         rows.iter()
             .filter(|r| r.io_error)

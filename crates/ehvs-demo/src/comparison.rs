@@ -428,6 +428,93 @@ fn section4_rows(run: &DemoRun, rows: &mut Vec<Row>) {
             d.check.max_pole_re
         ),
     ));
+    sampled_rows(run, rows);
+}
+
+/// §4 on the loop that runs: the discrete PID on the ZOH plant at the
+/// paper's T = 0.1 s, and the §5 controller on every identified model.
+fn sampled_rows(run: &DemoRun, rows: &mut Vec<Row>) {
+    const S: &str = "§4";
+    let pc = &run.paper_case;
+    let ts = pc.paper_gains_sampled.spec.ts_s;
+    for (label, c) in [
+        ("the printed X_PID on P_n", &pc.paper_gains_sampled),
+        ("X_PID tuned on P_n (continuous)", &pc.tuning_sampled),
+    ] {
+        let (ws, wt) = (c.ws_s_hinf(), c.wt_t_hinf());
+        let worst = ws.max(wt);
+        rows.push(row(
+            S,
+            format!("‖W_S S_d‖, ‖W_T T_d‖ of {label} on the sampled loop at T = {ts} s (24)–(25), certified"),
+            "< 1 (certified on the continuous loop only)",
+            RunValue::Text(format!("{}, {}", format_sig(ws, 10), format_sig(wt, 10))),
+            if c.feasible { Verdict::Reproduces } else { Verdict::Differs },
+            if c.feasible {
+                "the constraints also hold on the loop that runs".to_owned()
+            } else if !worst.is_finite() {
+                "the sampled loop is not certified stable".to_owned()
+            } else {
+                format!(
+                    "the loop that runs (Tustin integral, τ_f = T/10, zero-order hold) violates {} by {:.1} % at {} rad/s; no PID meets both at this T (ehvs design pid --ts {ts})",
+                    if ws >= wt { "(24)" } else { "(25)" },
+                    100.0 * (worst - 1.0),
+                    format_sig(if ws >= wt { c.ws_s_peak_rad_s() } else { c.wt_t_peak_rad_s() }.unwrap_or(0.0), 4),
+                )
+            },
+        ));
+    }
+    let m = &run.model_set;
+    let cert = &m.certificate;
+    let violated: Vec<String> = cert
+        .models
+        .iter()
+        .filter(|x| x.ws_upper_bound > cert.limit || x.wt_upper_bound > cert.limit)
+        .map(|x| {
+            if x.index == 0 {
+                "nominal".to_owned()
+            } else {
+                format!("repetition {}", x.index)
+            }
+        })
+        .collect();
+    let remedy = m.diagnosis.as_ref().map_or_else(String::new, |d| {
+        let ts_part = d
+            .sample_time
+            .as_ref()
+            .and_then(|t| t.ts_s)
+            .map_or_else(String::new, |t| format!("; feasible at T = {t} s"));
+        let ws_part = d.ws_scale.as_ref().map_or_else(String::new, |w| {
+            format!(
+                "; or with W_S scaled by {} (M₁ = {})",
+                format_sig(w.factor, 4),
+                format_sig(w.m1, 4)
+            )
+        });
+        format!(
+            "; min-max γ* on the set ≤ {}{ts_part}{ws_part}",
+            format_sig(d.min_max.certificate.gamma_upper_bound, 6)
+        )
+    });
+    rows.push(row(
+        S,
+        format!(
+            "The §5 PID on all {} identified models, continuous and sampled at T = {} s: worst certified ‖W_S S‖, ‖W_T T‖",
+            cert.models.len(),
+            m.ts_s
+        ),
+        "not in the paper (one nominal model, continuous)",
+        RunValue::Text(format!(
+            "{}, {}",
+            format_sig(cert.worst_ws_upper_bound, 6),
+            format_sig(cert.worst_wt_upper_bound, 6)
+        )),
+        if cert.feasible { Verdict::Reproduces } else { Verdict::Differs },
+        if cert.feasible {
+            "certified on every model and on the sampled loop".to_owned()
+        } else {
+            format!("violated on {}{remedy}", violated.join(", "))
+        },
+    ));
 }
 
 fn section5_rows(run: &DemoRun, rows: &mut Vec<Row>) {

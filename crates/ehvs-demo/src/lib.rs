@@ -276,6 +276,8 @@ pub struct DemoRun {
     pub design: section4::Design,
     /// The paper's gains and P_n.
     pub paper_case: section4::PaperCase,
+    /// The §5 controller on every identified model, continuous and sampled.
+    pub model_set: section4::ModelSetCheck,
     /// Section 5: cascade vs parallel, step disturbance, white noise.
     pub section5: section5::Section5,
     /// The identification chain on the realistic rig (model mismatch).
@@ -371,8 +373,16 @@ pub fn run(options: &DemoOptions, observer: &dyn DemoObserver) -> Result<DemoRun
         )
     })?;
     let mismatch = mismatch::run(&inverse, &seeds)?;
+    let candidates: Vec<_> = section3
+        .ident
+        .candidates
+        .iter()
+        .map(|c| c.plant.clone())
+        .collect();
+    let model_set = section4::model_set_check(&design, &candidates, seeds.pid_tuning)?;
     Ok(DemoRun {
         mismatch,
+        model_set,
         options: *options,
         budget,
         seeds,

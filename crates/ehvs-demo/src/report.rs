@@ -386,6 +386,90 @@ fn section4(run: &DemoRun) -> Section {
         ))
         .table(g)
         .figure("fig13")
+        .paragraph(model_set_story(run))
+        .table(model_set_table(run))
+}
+
+/// The §5 controller on every identified model, continuous and sampled.
+fn model_set_table(run: &DemoRun) -> Table {
+    let m = &run.model_set;
+    let mut t = Table::new([
+        "Model",
+        "‖W_S S‖∞ ≤",
+        "‖W_T T‖∞ ≤",
+        "‖W_S S_d‖ ≤",
+        "‖W_T T_d‖ ≤",
+        "max Re λ (rad/s)",
+        "|z|max",
+        "OK",
+    ])
+    .caption(format!(
+        "The §5 PID on every identified model: continuous (24)–(25), and sampled at T = {} s (the discrete PID on the zero-order-hold plant, 0 < ω < π/T); certified upper bounds; OK: all four ≤ 1 − 10⁻⁹",
+        m.ts_s
+    ));
+    let sup = |b: Option<ehvs::lti::sampled::SupBound>| b.map_or(f64::INFINITY, |b| b.upper_bound);
+    for x in &m.certificate.models {
+        let c = &x.continuous;
+        let (sws, swt, z) = x
+            .sampled
+            .as_ref()
+            .map_or((f64::INFINITY, f64::INFINITY, f64::INFINITY), |s| {
+                (sup(s.ws_s), sup(s.wt_t), s.stability.max_pole_abs)
+            });
+        let ok = x.ws_upper_bound <= m.certificate.limit && x.wt_upper_bound <= m.certificate.limit;
+        t = t.row(vec![
+            Cell::text(if x.index == 0 {
+                "nominal".to_owned()
+            } else {
+                format!("repetition {}", x.index)
+            }),
+            Cell::num(norm_ub(c.ws_s), 6),
+            Cell::num(norm_ub(c.wt_t), 6),
+            Cell::num(sws, 6),
+            Cell::num(swt, 6),
+            Cell::num(c.max_pole_re, 6),
+            Cell::num(z, 6),
+            Cell::text(if ok { "yes" } else { "no" }),
+        ]);
+    }
+    t
+}
+
+/// What the model-set table says, and the ways out when it fails.
+fn model_set_story(run: &DemoRun) -> String {
+    let m = &run.model_set;
+    let c = &m.certificate;
+    let head = format!(
+        "The PID of §5 was tuned on the nominal model in continuous time, as the paper does. On the loop that runs (sampled at T = {} s) and on every model identified in §3 its worst certified norms are ‖W_S S‖ ≤ {} and ‖W_T T‖ ≤ {}",
+        m.ts_s,
+        format_sig(c.worst_ws_upper_bound, 6),
+        format_sig(c.worst_wt_upper_bound, 6)
+    );
+    let Some(d) = &m.diagnosis else {
+        return format!("{head}: certified on all of them.");
+    };
+    let mut ways = Vec::new();
+    if let Some(t) = d.sample_time.as_ref().and_then(|t| t.ts_s) {
+        ways.push(format!(
+            "a sample time of {t} s (ehvs design pid --robust --ts {t})"
+        ));
+    }
+    if let Some(w) = &d.ws_scale {
+        ways.push(format!(
+            "W_S scaled by {} (M₁ = {} instead of 0.6)",
+            format_sig(w.factor, 4),
+            format_sig(w.m1, 4)
+        ));
+    }
+    format!(
+        "{head}: the spec is not met there. No PID meets it on the whole set at this sample time: the smallest achievable worst norm is γ* ≤ {} (min-max gains, certified). It becomes feasible with {}.",
+        format_sig(d.min_max.certificate.gamma_upper_bound, 6),
+        if ways.is_empty() {
+            "none of the remedies tried".to_owned()
+        } else {
+            ways.join(", or ")
+        }
+    )
 }
 
 /// How the cutoff used was reached, for Section 4.

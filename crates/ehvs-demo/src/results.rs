@@ -227,6 +227,30 @@ pub struct Section4Out {
     pub pid: TuningOut,
     /// The paper's case on P_n (13).
     pub paper_case: PaperCaseOut,
+    /// The §5 PID on every identified model, continuous and sampled.
+    pub model_set: ModelSetOut,
+}
+
+/// The §5 PID on every identified model.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelSetOut {
+    /// Sample time of the sampled checks, s.
+    pub ts_s: f64,
+    /// Every model certified, continuous and sampled.
+    pub feasible: bool,
+    /// Worst certified W_S upper bound (`None`: a loop is unstable).
+    pub worst_ws_upper_bound: Option<f64>,
+    /// Worst certified W_T upper bound.
+    pub worst_wt_upper_bound: Option<f64>,
+    /// Per model: label (0 nominal, i + 1 repetition i), worst W_S and W_T
+    /// upper bounds over the continuous and the sampled loop.
+    pub models: Vec<(usize, Option<f64>, Option<f64>)>,
+    /// If not feasible: the min-max γ* upper bound on the set.
+    pub min_max_gamma_upper_bound: Option<f64>,
+    /// If not feasible: the largest sample time tried that is feasible, s.
+    pub feasible_ts_s: Option<f64>,
+    /// If not feasible: the W_S (M1) factor that makes the spec feasible.
+    pub ws_scale_factor: Option<f64>,
 }
 
 /// The cutoff rule's result.
@@ -679,6 +703,26 @@ impl<'a> Results<'a> {
                     tuned: TuningOut::from(&run.paper_case.tuning),
                     paper_gains_sampled: SampledOut::from(&run.paper_case.paper_gains_sampled),
                     tuned_sampled: SampledOut::from(&run.paper_case.tuning_sampled),
+                },
+                model_set: {
+                    let m = &run.model_set;
+                    let c = &m.certificate;
+                    let d = m.diagnosis.as_ref();
+                    ModelSetOut {
+                        ts_s: m.ts_s,
+                        feasible: c.feasible,
+                        worst_ws_upper_bound: fin(c.worst_ws_upper_bound),
+                        worst_wt_upper_bound: fin(c.worst_wt_upper_bound),
+                        models: c
+                            .models
+                            .iter()
+                            .map(|x| (x.index, fin(x.ws_upper_bound), fin(x.wt_upper_bound)))
+                            .collect(),
+                        min_max_gamma_upper_bound: d
+                            .and_then(|d| fin(d.min_max.certificate.gamma_upper_bound)),
+                        feasible_ts_s: d.and_then(|d| d.sample_time.as_ref()?.ts_s),
+                        ws_scale_factor: d.and_then(|d| d.ws_scale.as_ref().map(|w| w.factor)),
+                    }
                 },
             },
             model_mismatch: (&run.mismatch).into(),

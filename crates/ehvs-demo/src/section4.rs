@@ -301,3 +301,55 @@ pub fn paper_case(seeds: &StageSeeds) -> Result<PaperCase, DemoError> {
         tuning_sampled,
     })
 }
+
+/// The §5 controller (the gains tuned on the nominal model) checked on the
+/// loop that runs: every identified model, continuous and sampled at
+/// [`SAMPLED_TS_S`], certified; if that fails, what would make the spec
+/// feasible ([`ehvs::design::infeasible::diagnose`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSetCheck {
+    /// The sample time, s.
+    pub ts_s: f64,
+    /// The certificate of the tuned gains on every model (label 0: the
+    /// nominal; i + 1: repetition i's model, duplicates of the nominal
+    /// dropped).
+    pub certificate: ehvs::design::robust::RobustCertificate,
+    /// The diagnosis of the spec on the whole set, when the tuned gains do
+    /// not certify (`None`: they do).
+    pub diagnosis: Option<ehvs::design::infeasible::Infeasibility>,
+}
+
+/// Certifies `design`'s gains on the nominal and the `candidates` models,
+/// continuous and sampled at [`SAMPLED_TS_S`], and diagnoses the spec if
+/// they do not certify (seeded by `seed`).
+///
+/// # Errors
+/// [`DemoError::Design`].
+pub fn model_set_check(
+    design: &Design,
+    candidates: &[Tf],
+    seed: u64,
+) -> Result<ModelSetCheck, DemoError> {
+    use ehvs::design::infeasible::diagnose;
+    use ehvs::design::robust::{ModelSet, RobustOptions, certify};
+    const STAGE: &str = "section 4 (model set)";
+    let set = ModelSet::with_candidates(design.plant.clone(), candidates)
+        .with_sampled(Some(SampledSpec::new(SAMPLED_TS_S)));
+    let certificate =
+        certify(&set, &design.tuning.gains, &design.weights, DEFAULT_MARGIN).in_stage(STAGE)?;
+    let diagnosis = if certificate.feasible {
+        None
+    } else {
+        let opts = RobustOptions {
+            seed,
+            margin: DEFAULT_MARGIN,
+            ..RobustOptions::default()
+        };
+        Some(diagnose(&set, &design.weights, &opts).in_stage(STAGE)?)
+    };
+    Ok(ModelSetCheck {
+        ts_s: SAMPLED_TS_S,
+        certificate,
+        diagnosis,
+    })
+}

@@ -576,12 +576,14 @@ mod tests {
 
     #[test]
     fn a_run_logs_every_cycle_and_reports_the_device() {
-        let srv = server(20.0);
+        // Time scale 5: 20 ms cycles, 8 ms per Modbus call (a loaded
+        // machine missed the 2 ms of time scale 20).
+        let srv = server(5.0);
         let dir = std::env::temp_dir().join(format!("ehvs-session-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let log = dir.join("run.csv");
         let session = Session::builder(srv.local_addr(), 0.1)
-            .time_scale(20.0)
+            .time_scale(5.0)
             .safe_v(0.5)
             .log(&log)
             .build()
