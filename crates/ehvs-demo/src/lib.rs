@@ -367,6 +367,7 @@ pub fn run(options: &DemoOptions, observer: &dyn DemoObserver) -> Result<DemoRun
         section5::run(
             &rig,
             &inverse,
+            &design.plant,
             &gains,
             design.cutoff_hz(),
             seeds.section5_rig,

@@ -499,6 +499,25 @@ fn cutoff_story(d: &super::section4::Design) -> String {
     )
 }
 
+/// The measured noise share against the linear loop's ‖T_d‖₂.
+fn noise_prediction(s: &super::section5::Section5) -> String {
+    let measured = s.summary.noise_share;
+    match s.predicted_noise_share {
+        Some(p) => format!(
+            "The linear sampled loop (the discrete PID on the zero-order hold of the design plant, k_v the inverse model's mean slope along the reference) predicts ‖T_d‖₂ = {:.0} %; measured {:.0} %, {:+.0} % off{}.",
+            100.0 * p,
+            100.0 * measured,
+            100.0 * (measured / p - 1.0),
+            if (measured / p - 1.0).abs() <= 0.15 {
+                ""
+            } else {
+                ": the valve's local slope along the triangle differs from the inverse model's mean slope k_v, so the loop gain the PID sees varies around the designed one, and the rig's dead zone and sensor are not in the linear model"
+            }
+        ),
+        None => "The linear sampled loop is not stable, so it predicts no noise share.".to_owned(),
+    }
+}
+
 fn section5(run: &DemoRun) -> Section {
     let s = &run.section5;
     let mut t = Table::new(["Metric", "Cascade (14a)", "Parallel (14b)"])
@@ -581,7 +600,7 @@ fn section5(run: &DemoRun) -> Section {
             sm.euler_chatter.hf_power_ratio
         ))
         .paragraph(format!(
-            "Robustness of the parallel structure (Section 5.2): a 1 V step disturbance d(t) at the valve input from t = 10 s (Figure 17a): its effect on the true flow (against the undisturbed run with the same sensor noise) peaks at {:.3} L/min and is {}. Gaussian white noise n(t) on the measured flow from t = 10 s, RMS {:.3} L/min (the paper prints no σ) (Figure 17b): true-flow RMS error after 10 s {:.4} L/min against {:.4} L/min in the noise-free run; of n's RMS, {:.0} % reaches the true flow in all, {:.0} % of its part above the {} Hz cutoff.",
+            "Robustness of the parallel structure (Section 5.2): a 1 V step disturbance d(t) at the valve input from t = 10 s (Figure 17a): its effect on the true flow (against the undisturbed run with the same sensor noise) peaks at {:.3} L/min and is {}. Gaussian white noise n(t) on the measured flow from t = 10 s, RMS {:.3} L/min (the paper prints no σ) (Figure 17b): true-flow RMS error after 10 s {:.4} L/min against {:.4} L/min in the noise-free run; of n's RMS, {:.0} % reaches the true flow in all, {:.0} % of its part above the {} Hz cutoff. {}",
             sm.step_peak_err_lpm,
             sm.step_recovery_s.map_or_else(|| "not back within 2 % of the span by the end of the run".to_owned(), |t| format!("within 2 % of the span ({:.3} L/min) for good {t:.1} s after the step", sm.recovery_band_lpm)),
             sm.noise_rms_lpm,
@@ -589,7 +608,8 @@ fn section5(run: &DemoRun) -> Section {
             sm.tracking_true_rms_after_lpm,
             100.0 * sm.noise_share,
             100.0 * sm.noise_share_above_cutoff,
-            s.cutoff_hz
+            s.cutoff_hz,
+            noise_prediction(s)
         ))
         .figure("fig17a")
         .figure("fig17b")

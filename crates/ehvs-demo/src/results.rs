@@ -529,6 +529,9 @@ pub struct Section5Out {
     pub noise_transmitted_rms_lpm: f64,
     /// Its share of the RMS of n(t).
     pub noise_share: Option<f64>,
+    /// The linear prediction of that share, ‖T_d‖₂ of the sampled loop on
+    /// the design plant.
+    pub predicted_noise_share: Option<f64>,
     /// The same share above the design cutoff.
     pub noise_share_above_cutoff: Option<f64>,
     /// Recovery band, L/min.
@@ -745,6 +748,7 @@ impl<'a> Results<'a> {
                 euler_chatter: ChatterOut::from(&sm.euler_chatter),
                 noise_transmitted_rms_lpm: sm.noise_transmitted_rms_lpm,
                 noise_share: fin(sm.noise_share),
+                predicted_noise_share: s5.predicted_noise_share,
                 noise_share_above_cutoff: fin(sm.noise_share_above_cutoff),
                 recovery_band_lpm: sm.recovery_band_lpm,
                 step_recovery_s: sm.step_recovery_s,

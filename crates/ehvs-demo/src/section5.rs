@@ -12,6 +12,7 @@
 use ehvs::core::inverse::InversePiParams;
 use ehvs::core::pid::{Integrator, PidGains};
 use ehvs::core::structure::StructureKind;
+use ehvs::lti::Tf;
 use rayon::prelude::*;
 
 use super::error::{DemoError, InStage};
@@ -57,6 +58,47 @@ pub struct Section5 {
     pub noise_spec: DisturbanceSpec,
     /// Chatter, recovery and noise figures.
     pub summary: Summary,
+    /// The linear prediction of `summary.noise_share`: ‖T_d‖₂, the RMS gain
+    /// from white measurement noise to the flow of the sampled loop (the
+    /// discrete PID on the ZOH of the design plant), `None` if it is not
+    /// stable.
+    pub predicted_noise_share: Option<f64>,
+}
+
+/// Samples of `T_d`'s impulse response summed for ‖T_d‖₂ (the loop's
+/// slowest pole, |z| ≈ 0.95 at 0.1 s, has decayed by 1e-40 by then).
+pub const NOISE_PREDICTION_SAMPLES: usize = 2000;
+
+/// ‖T_d‖₂ = (Σ h_k²)^½ of the sampled loop of `gains` on `plant` at `ts_s`:
+/// white noise of RMS σ at the measurement reaches the flow with RMS
+/// ‖T_d‖₂·σ in the linear loop (the design's model of the parallel
+/// structure with k_v equal to the inverse model's slope).
+///
+/// # Errors
+/// [`DemoError::Design`].
+pub fn noise_gain(plant: &Tf, gains: &PidGains, ts_s: f64) -> Result<Option<f64>, DemoError> {
+    use ehvs::design::sampled::{SampledLoop, SampledSpec};
+    const STAGE: &str = "section 5 (noise prediction)";
+    let lp = SampledLoop::new(plant, SampledSpec::new(ts_s)).in_stage(STAGE)?;
+    if !lp.stability(gains).in_stage(STAGE)?.is_stable() {
+        return Ok(None);
+    }
+    let t_d = lp.closed_loop(gains).in_stage(STAGE)?.t_d;
+    let (num, den) = (t_d.num().coeffs(), t_d.den().coeffs());
+    // y[k] = (Σ b_i u[k−i] − Σ_{i≥1} a_i y[k−i]) / a_0 in powers of z⁻¹.
+    let n = den.len() - 1;
+    let mut b = vec![0.0; n + 1 - num.len().min(n + 1)];
+    b.extend_from_slice(&num[num.len().saturating_sub(n + 1)..]);
+    let mut h = vec![0.0_f64; NOISE_PREDICTION_SAMPLES];
+    for k in 0..h.len() {
+        let mut acc = if k < b.len() { b[k] } else { 0.0 };
+        for i in 1..=n.min(k) {
+            acc -= den[i] * h[k - i];
+        }
+        h[k] = acc / den[0];
+    }
+    let sum: f64 = h.iter().map(|x| x * x).sum();
+    Ok(sum.is_finite().then(|| sum.sqrt()))
 }
 
 /// Chatter figures of one cascade/parallel pair.
@@ -135,10 +177,12 @@ pub struct Summary {
 pub fn run(
     rig: &RigConfig,
     inverse: &InversePiParams,
+    plant: &Tf,
     gains: &PidGains,
     cutoff_hz: f64,
     seed: u64,
 ) -> Result<Section5, DemoError> {
+    let predicted_noise_share = noise_gain(plant, gains, rig.ts_s)?;
     let builtin = default_inverse();
     let spec = |structure, inverse: &InversePiParams, integrator| ControllerSpec {
         structure,
@@ -227,6 +271,7 @@ pub fn run(
         step_spec,
         noise_spec,
         summary,
+        predicted_noise_share,
     })
 }
 

@@ -230,6 +230,22 @@ fn parallel_beats_cascade_on_chatter() {
 }
 
 #[test]
+fn measured_noise_transmission_matches_the_linear_sampled_loop() {
+    // Two independent computations: the share of white measurement noise
+    // reaching the true flow on the nonlinear virtual rig (k_v along the
+    // reference), and ‖T_d‖₂ of the linear sampled loop on the design plant.
+    // Seed 1, quick: 0.50 measured against 0.48 predicted.
+    let (r, _) = shared();
+    let s = &r.section5;
+    let predicted = s.predicted_noise_share.unwrap();
+    let measured = s.summary.noise_share;
+    assert!(
+        (measured / predicted - 1.0).abs() < 0.2,
+        "measured {measured}, predicted {predicted}"
+    );
+}
+
+#[test]
 fn artefacts_parse_with_the_real_readers() {
     let (r, _) = shared();
     let dir = report_dir();

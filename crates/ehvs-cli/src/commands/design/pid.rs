@@ -13,8 +13,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use ehvs::core::structure::StructureKind;
 use ehvs::data::controller_file::{
-    Certificate, CertifiedModel, ControllerFile, write_controller_file,
+    Certificate, CertifiedModel, ControllerFile, StructureSpec, write_controller_file,
 };
 use ehvs::design::analysis::{LoopAnalysis, analyze};
 use ehvs::design::check::NormAt;
@@ -65,6 +66,9 @@ pub struct PidArgs {
     /// Constrain every model of the plant file (the nominal one and each [[candidates]] entry); the objective is the worst-case decay rate.
     #[arg(long)]
     robust: bool,
+    /// k_v of the parallel structure, V per L/min, written to the controller file's [structure] (parallel); default: none written (run and simulate then take the inverse model's mean slope along the reference).
+    #[arg(long, value_name = "V_PER_LPM", value_parser = positive)]
+    kv: Option<f64>,
     /// Write the controller file (controller.toml: [pid] gains, ts_s, tau_f_s, integrator, anti-windup; [certificate] plant, weights, certified norms, seed); only if certified feasible.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -431,6 +435,10 @@ fn controller_file(
     ControllerFile {
         ts_s: spec.map(|s| s.ts_s),
         tau_f_s: spec.and_then(|s| s.tau_f_s),
+        structure: a.kv.map(|kv| StructureSpec {
+            kind: StructureKind::Parallel,
+            kv_v_per_lpm: Some(kv),
+        }),
         certificate: Some(Certificate {
             plant_file: a.plant.file().map(|p| p.display().to_string()),
             model_index: nominal.index,
