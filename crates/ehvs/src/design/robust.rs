@@ -526,16 +526,40 @@ pub fn certify(
     let mut active = Vec::new();
     let (mut feasible, mut worst_re, mut worst_z) = (true, f64::NEG_INFINITY, None::<f64>);
     let (mut gamma, mut gamma_ub, mut ws_ub, mut wt_ub) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
-    let mut push = |model, kind, c, v: f64, ub: f64, at: f64| {
-        if ub >= limit * (1.0 - ACTIVE_BAND) {
-            active.push(ActiveConstraint {
-                model,
-                loop_kind: kind,
-                constraint: c,
-                value: v,
-                upper_bound: ub,
-                peak_rad_s: at,
-            });
+    // One loop's two certified norms, (value, upper bound, peak), or `None`
+    // if it is not stable: into the set's worst figures, the model's, and
+    // the active list.
+    let mut take = |index: usize,
+                    kind: LoopKind,
+                    norms: Option<[(f64, f64, f64); 2]>,
+                    m_ws: &mut f64,
+                    m_wt: &mut f64| {
+        let Some([s, t]) = norms else {
+            *m_ws = f64::INFINITY;
+            *m_wt = f64::INFINITY;
+            gamma = f64::INFINITY;
+            gamma_ub = f64::INFINITY;
+            ws_ub = f64::INFINITY;
+            wt_ub = f64::INFINITY;
+            return;
+        };
+        gamma = gamma.max(s.0).max(t.0);
+        gamma_ub = gamma_ub.max(s.1).max(t.1);
+        ws_ub = ws_ub.max(s.1);
+        wt_ub = wt_ub.max(t.1);
+        *m_ws = m_ws.max(s.1);
+        *m_wt = m_wt.max(t.1);
+        for (c, (v, ub, at)) in [(Constraint::Ws, s), (Constraint::Wt, t)] {
+            if ub >= limit * (1.0 - ACTIVE_BAND) {
+                active.push(ActiveConstraint {
+                    model: index,
+                    loop_kind: kind,
+                    constraint: c,
+                    value: v,
+                    upper_bound: ub,
+                    peak_rad_s: at,
+                });
+            }
         }
     };
     for (m, &index) in set.models.iter().zip(&set.labels) {
@@ -544,82 +568,26 @@ pub fn certify(
         worst_re = worst_re.max(cont.max_pole_re);
         if set.continuous {
             feasible &= cont.feasible;
-            match (cont.ws_s, cont.wt_t) {
-                (Some(s), Some(t)) => {
-                    gamma = gamma.max(s.value).max(t.value);
-                    gamma_ub = gamma_ub.max(s.upper_bound).max(t.upper_bound);
-                    ws_ub = ws_ub.max(s.upper_bound);
-                    wt_ub = wt_ub.max(t.upper_bound);
-                    m_ws = m_ws.max(s.upper_bound);
-                    m_wt = m_wt.max(t.upper_bound);
-                    let k = LoopKind::Continuous;
-                    push(
-                        index,
-                        k,
-                        Constraint::Ws,
-                        s.value,
-                        s.upper_bound,
-                        s.peak_rad_s,
-                    );
-                    push(
-                        index,
-                        k,
-                        Constraint::Wt,
-                        t.value,
-                        t.upper_bound,
-                        t.peak_rad_s,
-                    );
-                }
-                _ => {
-                    m_ws = f64::INFINITY;
-                    m_wt = f64::INFINITY;
-                    gamma = f64::INFINITY;
-                    gamma_ub = f64::INFINITY;
-                    ws_ub = f64::INFINITY;
-                    wt_ub = f64::INFINITY;
-                }
-            }
+            let norms = cont.ws_s.zip(cont.wt_t).map(|(s, t)| {
+                [
+                    (s.value, s.upper_bound, s.peak_rad_s),
+                    (t.value, t.upper_bound, t.peak_rad_s),
+                ]
+            });
+            take(index, LoopKind::Continuous, norms, &mut m_ws, &mut m_wt);
         }
         let sampled = match set.sampled {
             Some(spec) => {
                 let c = SampledLoop::new(m, spec)?.check(gains, w, margin, &opts)?;
                 feasible &= c.feasible;
                 worst_z = Some(worst_z.unwrap_or(0.0).max(c.stability.max_pole_abs));
-                match (c.ws_s, c.wt_t) {
-                    (Some(s), Some(t)) => {
-                        gamma = gamma.max(s.value).max(t.value);
-                        gamma_ub = gamma_ub.max(s.upper_bound).max(t.upper_bound);
-                        ws_ub = ws_ub.max(s.upper_bound);
-                        wt_ub = wt_ub.max(t.upper_bound);
-                        m_ws = m_ws.max(s.upper_bound);
-                        m_wt = m_wt.max(t.upper_bound);
-                        let k = LoopKind::Sampled;
-                        push(
-                            index,
-                            k,
-                            Constraint::Ws,
-                            s.value,
-                            s.upper_bound,
-                            s.peak_rad_s,
-                        );
-                        push(
-                            index,
-                            k,
-                            Constraint::Wt,
-                            t.value,
-                            t.upper_bound,
-                            t.peak_rad_s,
-                        );
-                    }
-                    _ => {
-                        m_ws = f64::INFINITY;
-                        m_wt = f64::INFINITY;
-                        gamma = f64::INFINITY;
-                        gamma_ub = f64::INFINITY;
-                        ws_ub = f64::INFINITY;
-                        wt_ub = f64::INFINITY;
-                    }
-                }
+                let norms = c.ws_s.zip(c.wt_t).map(|(s, t)| {
+                    [
+                        (s.value, s.upper_bound, s.peak_rad_s),
+                        (t.value, t.upper_bound, t.peak_rad_s),
+                    ]
+                });
+                take(index, LoopKind::Sampled, norms, &mut m_ws, &mut m_wt);
                 Some(c)
             }
             None => None,
