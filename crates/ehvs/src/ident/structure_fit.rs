@@ -26,9 +26,7 @@
 
 use std::time::{Duration, Instant};
 
-use ehvs_optim::{
-    Bounds, CntPso, DEFAULT_SEED, Evaluation, NelderMead, Plan, Problem, StopReason, StopRules,
-};
+use ehvs_optim::{Bounds, CntPso, NelderMead, Plan, Problem, StopReason};
 
 use super::dynamics::InitialState;
 use super::model_structure::{IoRecord, LinearModel, ModelStructure};
@@ -39,8 +37,6 @@ use crate::signal::min_max;
 const LAD_SWARM_ITER: usize = 6;
 /// Reweightings of the inner solve in the polish and for the final b.
 const LAD_MAX_ITER: usize = 40;
-/// The stall tolerance of the default search, relative to Σ|y|.
-const STALL_REL_TOL: f64 = 1e-8;
 
 /// The options of a structure fit: run by [`StructureFit::run`].
 #[derive(Debug, Clone, PartialEq)]
@@ -71,22 +67,11 @@ impl StructureFit {
     }
 
     /// The default search, as [`super::DynamicsFit::default_search`]: seed
-    /// [`DEFAULT_SEED`], 3 runs of 20 particles, at most 200 iterations,
+    /// [`ehvs_optim::DEFAULT_SEED`], 3 runs of 20 particles, at most 200 iterations,
     /// stopped after 25 iterations without a relative improvement of 10⁻⁸.
     #[must_use]
     pub fn default_search() -> Plan<CntPso> {
-        let solver = CntPso::new(DEFAULT_SEED)
-            .with_swarm_size(20)
-            .expect("valid default swarm")
-            .with_evaluation(Evaluation::Sequential);
-        let rules = StopRules::new()
-            .with_max_iterations(200)
-            .with_stall(25, STALL_REL_TOL)
-            .expect("valid default stall rule");
-        Plan::new(solver)
-            .with_stop_rules(rules)
-            .with_runs(3)
-            .expect("valid default runs")
+        super::DynamicsFit::default_search()
     }
 
     /// Sets the random seed.
