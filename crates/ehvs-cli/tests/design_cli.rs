@@ -460,10 +460,15 @@ fn design_pid_ts_infeasible_prints_the_min_max_and_the_ways_out() {
     assert_eq!(v["feasible"], Value::Bool(false));
     let inf = &v["infeasible"];
     assert!((num(inf, "gamma_upper_bound") - 1.097).abs() < 1.5e-3);
-    assert!((num(&inf["sample_time"], "ts_s") - 0.05).abs() < 1e-12);
+    // Feasible at 0.05 s, not at 0.075 s; bisected inside that bracket.
+    let ts = num(&inf["sample_time"], "ts_s");
+    assert!((0.05..0.075).contains(&ts), "{ts}");
     assert!(num(&inf["ws_scale"], "factor") < 1.0);
     let remedies = inf["remedies"].to_string();
-    assert!(remedies.contains("--ts 0.05"), "{remedies}");
+    assert!(remedies.contains(&format!("--ts {ts}")), "{remedies}");
+    // The reported sample time is feasible as a design of its own.
+    let v = json_of(&ehvs(&["design", "pid", "--ts", &ts.to_string(), "--json"]));
+    assert_eq!(v["feasible"], Value::Bool(true));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("specification infeasible"), "{err}");
     let v = json_of(&ehvs(&["design", "pid", "--ts", "0.05", "--json"]));

@@ -251,12 +251,28 @@ fn the_w_s_remedy_makes_the_spec_feasible() {
             .unwrap()
             .feasible
     );
-    // A shorter sample time: the largest feasible on the grid is 0.05 s
-    // (0.075 s is not), as the 0.05 s figure says.
+    // A shorter sample time: on the grid 0.05 s is feasible (as the issue's
+    // independent 0.990 at 0.05 s says) and 0.075 s is not; the bisection
+    // moves the answer up inside that bracket, to within 1/8 of it, and the
+    // sample time just above the answer was tried and is infeasible.
     let t = d.sample_time.unwrap();
     assert!(t.continuous_gamma_upper_bound <= 1.0);
-    assert!((t.ts_s.unwrap() - 0.05).abs() < 1e-12);
+    let ts = t.ts_s.unwrap();
+    assert!((0.05..0.075).contains(&ts), "{ts}");
     assert!(!t.trials[0].feasible);
+    assert!(
+        t.trials
+            .iter()
+            .any(|x| x.feasible && (x.ts_s - 0.05).abs() < 1e-12)
+    );
+    let above = t
+        .trials
+        .iter()
+        .filter(|x| x.ts_s > ts)
+        .map(|x| x.ts_s)
+        .fold(f64::INFINITY, f64::min);
+    assert!(above - ts <= 0.025 / 8.0 + 1e-12, "{ts} {above}");
+    assert!(!t.trials.iter().any(|x| x.ts_s > ts && x.feasible));
 }
 
 #[test]

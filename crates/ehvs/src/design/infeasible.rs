@@ -14,9 +14,13 @@
 //! * **Sample time** (with a sampled loop): if the continuous constraints
 //!   alone are feasible (min-max `γ* <= limit` without the sampled loop),
 //!   the min-max search is repeated at the sample times
-//!   `T·f`, `f ∈ `[`TS_FACTORS`], largest first; the first with
-//!   `γ* <= limit` is reported (a grid, not a bisection: feasibility need
-//!   not be monotone in `T`, see [`super::sampled::max_feasible_ts`]).
+//!   `T·f`, `f ∈ `[`TS_FACTORS`], largest first, down to the first with
+//!   `γ* <= limit`; then [`TS_BISECTIONS`] halvings of the bracket between
+//!   it and the infeasible sample time above it move the answer up to the
+//!   largest feasible sample time in that bracket (within 1/2^3 of it).
+//!   Feasibility need not be monotone in `T` (see
+//!   [`super::sampled::max_feasible_ts`]), so a larger feasible `T` above
+//!   an infeasible grid point is not searched for.
 
 use ehvs_core::pid::PidGains;
 
@@ -26,6 +30,9 @@ use super::weights::Weights;
 
 /// The fractions of the sample time tried by the sample-time remedy.
 pub const TS_FACTORS: [f64; 6] = [0.75, 0.5, 0.35, 0.25, 0.15, 0.1];
+
+/// Halvings of the bracket around the first feasible grid sample time.
+pub const TS_BISECTIONS: usize = 3;
 
 /// The smallest scaling of `W_S` (of `M1`) that makes the spec feasible.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,7 +63,7 @@ pub struct TsRemedy {
     /// The min-max `γ*` of the continuous constraints alone (certified
     /// upper bound); above the limit no sample time helps.
     pub continuous_gamma_upper_bound: f64,
-    /// The largest sample time tried at which the spec is feasible, s.
+    /// The largest feasible sample time found (module docs), s.
     pub ts_s: Option<f64>,
     /// The min-max gains there.
     pub gains: Option<PidGains>,
@@ -116,23 +123,40 @@ pub fn diagnose(
             let cg = cont.certificate.gamma_upper_bound;
             let mut trials = Vec::new();
             let (mut ts_s, mut gains) = (None, None);
+            let trial = |ts: f64, trials: &mut Vec<TsTrial>| {
+                let s = set.clone().with_sampled(Some(spec.with_ts(ts)));
+                let r = tune_robust(&s, w, Goal::MinMax, opts)?;
+                let gu = r.certificate.gamma_upper_bound;
+                trials.push(TsTrial {
+                    ts_s: ts,
+                    gamma_upper_bound: gu,
+                    feasible: gu <= limit,
+                });
+                Ok::<_, DesignError>((gu <= limit).then_some(r.gains))
+            };
             if cg <= limit {
+                // The spec's own sample time is infeasible (else no diagnosis).
+                let mut above = spec.ts_s;
                 for f in TS_FACTORS {
                     let ts = spec.ts_s * f;
-                    let s = set.clone().with_sampled(Some(spec.with_ts(ts)));
-                    let r = tune_robust(&s, w, Goal::MinMax, opts)?;
-                    let gu = r.certificate.gamma_upper_bound;
-                    trials.push(TsTrial {
-                        ts_s: ts,
-                        gamma_upper_bound: gu,
-                        feasible: gu <= limit,
-                    });
-                    if gu <= limit {
-                        ts_s = Some(ts);
-                        gains = Some(r.gains);
+                    if let Some(g) = trial(ts, &mut trials)? {
+                        (ts_s, gains) = (Some(ts), Some(g));
                         break;
                     }
+                    above = ts;
                 }
+                if let Some(mut below) = ts_s {
+                    for _ in 0..TS_BISECTIONS {
+                        let mid = 0.5 * (below + above);
+                        match trial(mid, &mut trials)? {
+                            Some(g) => {
+                                (below, ts_s, gains) = (mid, Some(mid), Some(g));
+                            }
+                            None => above = mid,
+                        }
+                    }
+                }
+                trials.sort_by(|a, b| b.ts_s.total_cmp(&a.ts_s));
             }
             Some(TsRemedy {
                 continuous_gamma_upper_bound: cg,

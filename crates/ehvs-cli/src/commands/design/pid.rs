@@ -187,7 +187,10 @@ fn remedies(d: &Diagnosis, w: &Weights, limit: f64, next: &str) -> Vec<String> {
                 "a shorter sample time: feasible at T = {} s (min-max gamma* <= {}); next: ehvs design pid{next} --ts {} (and this command's other flags)",
                 sig(ts, 4),
                 sig(
-                    t.trials.last().map_or(f64::NAN, |x| x.gamma_upper_bound),
+                    t.trials
+                        .iter()
+                        .find(|x| x.ts_s.to_bits() == ts.to_bits())
+                        .map_or(f64::INFINITY, |x| x.gamma_upper_bound),
                     10
                 ),
                 sig(ts, 4)
