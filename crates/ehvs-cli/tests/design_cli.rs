@@ -510,3 +510,48 @@ fn design_cutoff_scan_marks_the_feasible_window() {
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!((num(&v["infeasible"], "nearest_feasible_cutoff_hz") - 1.0).abs() < 1e-12);
 }
+
+/// Issue 14 item 1: k_v where it applies. The loop gain g_v = k_v / slope
+/// multiplies the discrete PID, which is linear in its gains, so the
+/// sampled loop with g_v equals the loop of the gains scaled by g_v with
+/// g_v = 1: an identity independent of how g_v enters the code.
+#[test]
+fn analyze_kv_scales_the_sampled_loop_as_the_gains_would() {
+    let dir = tempfile::tempdir().unwrap();
+    let inv = dir.path().join("inverse.toml");
+    ehvs::data::inverse_file::write_inverse_file(&inv, &ehvs::rig::default_inverse(), &[]).unwrap();
+    let inv_s = inv.to_str().unwrap();
+    let (kp, ki, kd) = (0.011537, 3.67703857, 0.00000918);
+    let run = |g: f64, kv: Option<&str>| {
+        let (p, i, d) = (
+            (g * kp).to_string(),
+            (g * ki).to_string(),
+            (g * kd).to_string(),
+        );
+        let mut args = vec![
+            "analyze", "--ts", "0.1", "--json", "--kp", &p, "--ki", &i, "--kd", &d,
+        ];
+        if let Some(kv) = kv {
+            args.extend(["--kv", kv, "--inverse", inv_s]);
+        }
+        json_of(&ehvs(&args))
+    };
+    let with_kv = run(1.0, Some("1"));
+    let g = num(&with_kv, "loop_gain");
+    assert!(g > 1.0, "{g}");
+    let scaled = run(g, None);
+    assert!((num(&scaled, "loop_gain") - 1.0).abs() < 1e-15);
+    for key in ["ws_s_hinf", "wt_t_hinf"] {
+        let (a, b) = (num(&with_kv["sampled"], key), num(&scaled["sampled"], key));
+        assert!((a - b).abs() <= 1e-9 * b, "{key}: {a} vs {b}");
+    }
+    // --kv without an inverse model is refused by clap (exit 2).
+    assert_eq!(
+        ehvs(&[
+            "analyze", "--kp", "1", "--ki", "1", "--kd", "0", "--kv", "1"
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
+}

@@ -69,6 +69,12 @@ pub struct AnalyzeArgs {
     /// Check every model of the plant file (the nominal one and each [[candidates]] entry), continuous and sampled.
     #[arg(long)]
     robust: bool,
+    /// k_v of the parallel structure, V per L/min [default: the controller file's, else the inverse model's own slope, loop gain 1]; needs --inverse.
+    #[arg(long, value_name = "V_PER_LPM", value_parser = positive, requires = "inverse")]
+    kv: Option<f64>,
+    /// Inverse model (inverse.toml): with a k_v, the sampled loop's gain is k_v over its mean slope along the Section 5.1 triangle at --ts.
+    #[arg(long, value_name = "FILE")]
+    inverse: Option<PathBuf>,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -88,6 +94,9 @@ struct AnalyzeJson<'a> {
     models: Option<Vec<ModelJson>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     robust: Option<RobustJson>,
+    /// The sampled loop's gain factor g_v = k_v / slope (1: k_v equal to
+    /// the inverse model's slope).
+    loop_gain: f64,
 }
 
 /// The verdict over the model set (`--robust`).
@@ -212,10 +221,12 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
             a.delay_samples
         );
     }
+    let loop_gain = loop_gain(a, controller.as_ref(), ts)?;
     let spec = SampledSpec {
         tau_f_s: tau_f,
         delay_samples: a.delay_samples,
         integrator,
+        loop_gain: loop_gain.as_ref().map_or(1.0, |g| g.gain),
         ..SampledSpec::new(ts)
     };
     let sd = sampled_data_check_spec(&plant, &gains, spec, &an)
@@ -240,6 +251,7 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
             }),
             models: robust.as_ref().map(models_json),
             robust: robust.as_ref().map(RobustJson::from),
+            loop_gain: spec.loop_gain,
         };
         return out.json_headed(&Head::new(&an, &gains, None), &rest, Layout::Pretty);
     }
@@ -270,6 +282,15 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         );
     }
     outln!(out);
+    if let Some(g) = &loop_gain {
+        outln!(
+            out,
+            "  loop gain of the sampled loop: g_v = k_v / slope = {} / {} = {} (slope: the inverse model's mean dv/dr along the Section 5.1 triangle)",
+            sig(g.kv_v_per_lpm, 6),
+            sig(g.slope_v_per_lpm, 6),
+            sig(g.gain, 6)
+        );
+    }
     print_sampled_check(out, &sc);
     outln!(out);
     print_sampled(out, &sd, an.check.max_pole_re);
@@ -292,6 +313,61 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// A k_v's loop-gain factor on the sampled loop.
+struct LoopGain {
+    kv_v_per_lpm: f64,
+    slope_v_per_lpm: f64,
+    gain: f64,
+}
+
+/// `g_v = k_v / slope` for a given k_v (`--kv`, else the controller
+/// file's), the slope being the inverse model's mean along the Section 5.1
+/// triangle sampled at `ts_s`; `None` without a k_v (the default k_v is
+/// that slope: g_v = 1).
+fn loop_gain(
+    a: &AnalyzeArgs,
+    controller: Option<&ehvs::data::controller_file::ControllerFile>,
+    ts_s: f64,
+) -> Result<Option<LoopGain>> {
+    use ehvs::core::actuator::VoltRange;
+    use ehvs::core::inverse::InversePi;
+    use ehvs::core::structure::trajectory_slope;
+    let structure = controller.and_then(|c| c.structure);
+    let Some(kv) = a.kv.or_else(|| structure.and_then(|s| s.kv_v_per_lpm)) else {
+        return Ok(None);
+    };
+    let Some(path) = &a.inverse else {
+        bail!(
+            "--kv {kv} (or the controller file's k_v) needs --inverse: the loop gain is k_v over the inverse model's slope"
+        );
+    };
+    let params = ehvs::data::inverse_file::read_inverse_file(path)?;
+    let default = ehvs::sim::Scenario::section5_tracking();
+    let reference = ehvs::sim::sample_reference(
+        &ehvs::signal::ReferenceSpec::Signal(default.reference),
+        Some(ts_s),
+        None,
+        (default.ts_s, default.duration_s),
+    )
+    .map_err(crate::args::reference_error)?;
+    let range = VoltRange {
+        min_v: -10.0,
+        max_v: 10.0,
+    };
+    let mut ff = InversePi::new(params, range).with_context(|| path.display().to_string())?;
+    let slope = trajectory_slope(&mut ff, &reference.y_d_lpm)
+        .with_context(|| format!("--inverse {}", path.display()))?
+        .kv_v_per_lpm;
+    let kind = structure.map_or(ehvs::core::structure::StructureKind::Parallel, |s| s.kind);
+    Ok(
+        ehvs::design::sampled::structure_loop_gain(kind, kv, slope).map(|gain| LoopGain {
+            kv_v_per_lpm: kv,
+            slope_v_per_lpm: slope,
+            gain,
+        }),
+    )
 }
 
 /// Whether the plant, weights and gains are the paper's printed ones.
