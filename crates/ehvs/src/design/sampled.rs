@@ -493,14 +493,8 @@ impl SampledLoop {
         w: &Weights,
         opts: &SupOptions,
     ) -> Result<SampledGamma, DesignError> {
-        let cl = self.closed_loop(gains)?;
-        let verdict = schur_stability(&cl.char_poly)?;
-        let max_pole_abs = cl
-            .char_poly
-            .roots()?
-            .iter()
-            .fold(0.0_f64, |m, p| m.max(p.norm()));
-        if verdict != SchurStability::Stable {
+        let (cl, stable, max_pole_abs) = self.closed_loop_checked(gains)?;
+        if !stable {
             return Ok(SampledGamma {
                 value: f64::INFINITY,
                 upper_bound: f64::INFINITY,
@@ -539,33 +533,17 @@ impl SampledLoop {
         gains: &PidGains,
         w: &Weights,
     ) -> Result<GammaEstimate, DesignError> {
-        let cl = self.closed_loop(gains)?;
-        let verdict = schur_stability(&cl.char_poly)?;
-        let max_pole_abs = cl
-            .char_poly
-            .roots()?
-            .iter()
-            .fold(0.0_f64, |m, p| m.max(p.norm()));
-        if verdict != SchurStability::Stable {
-            return Ok(GammaEstimate {
-                value: f64::INFINITY,
-                binding: None,
-                max_pole_abs,
-                stable: false,
-            });
-        }
-        let s = WeightedSampled::new(w.ws(), &cl.s_d)?.estimate();
-        let t = WeightedSampled::new(w.wt(), &cl.t_d)?.estimate();
-        let binding = if s.value >= t.value {
+        let n = self.norms_estimate(gains, w)?;
+        let binding = n.stable.then_some(if n.ws_s >= n.wt_t {
             Binding::Sensitivity
         } else {
             Binding::Complementary
-        };
+        });
         Ok(GammaEstimate {
-            value: s.value.max(t.value),
-            binding: Some(binding),
-            max_pole_abs,
-            stable: true,
+            value: n.ws_s.max(n.wt_t),
+            binding,
+            max_pole_abs: n.max_pole_abs,
+            stable: n.stable,
         })
     }
 }
@@ -595,14 +573,8 @@ impl SampledLoop {
         gains: &PidGains,
         w: &Weights,
     ) -> Result<NormsEstimate, DesignError> {
-        let cl = self.closed_loop(gains)?;
-        let verdict = schur_stability(&cl.char_poly)?;
-        let max_pole_abs = cl
-            .char_poly
-            .roots()?
-            .iter()
-            .fold(0.0_f64, |m, p| m.max(p.norm()));
-        if verdict != SchurStability::Stable {
+        let (cl, stable, max_pole_abs) = self.closed_loop_checked(gains)?;
+        if !stable {
             return Ok(NormsEstimate {
                 ws_s: f64::INFINITY,
                 wt_t: f64::INFINITY,
@@ -616,6 +588,24 @@ impl SampledLoop {
             max_pole_abs,
             stable: true,
         })
+    }
+}
+
+impl SampledLoop {
+    /// The closed loop of `gains`, whether it is certified stable
+    /// (interval Schur–Cohn), and `|z|max` from its roots.
+    fn closed_loop_checked(
+        &self,
+        gains: &PidGains,
+    ) -> Result<(SampledClosedLoop, bool, f64), DesignError> {
+        let cl = self.closed_loop(gains)?;
+        let stable = schur_stability(&cl.char_poly)? == SchurStability::Stable;
+        let max_pole_abs = cl
+            .char_poly
+            .roots()?
+            .iter()
+            .fold(0.0_f64, |m, p| m.max(p.norm()));
+        Ok((cl, stable, max_pole_abs))
     }
 }
 
