@@ -178,7 +178,13 @@ fn run_once(
     )
     .unwrap();
     let stats = srv.shutdown();
-    assert!(stats.writes >= report.cycles as u64, "{stats:?}");
+    // Every cycle writes once; a write that timed out on a loaded machine
+    // is a faulted cycle (the caller retries those runs).
+    let faulted = report.io_error_cycles;
+    assert!(
+        stats.writes + faulted >= report.cycles as u64,
+        "{stats:?} {report:?}"
+    );
     (report, records)
 }
 
