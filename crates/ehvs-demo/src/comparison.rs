@@ -228,7 +228,7 @@ fn section3_rows(run: &DemoRun, rows: &mut Vec<Row>) {
         S,
         "Validation 4.8 + 4 sin(0.4πt − π/2): fit of y_nomi to y (%)",
         "Figure 10 (no number)",
-        num(v.fit_percent, 3),
+        num(v.metrics.fit_percent, 3),
         Verdict::NotComparable,
         format!("mean |y − y_nomi| = {:.3} L/min", v.mean_abs_err_lpm),
     ));

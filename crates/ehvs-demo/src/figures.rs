@@ -246,7 +246,7 @@ fn fig10(run: &DemoRun) -> Figure {
     Figure::new("fig10", "Figure 10. Validation of the nominal model")
         .caption(format!(
             "r(t) = 4.8 + 4 sin(0.4πt − π/2) L/min into Φ* ∘ Φ̂⁻¹ for 40 s, measured y_dyna(t) against the nominal model's y_nomi(t): fit {:.1} %, RMS error {:.3} L/min, largest {:.3} L/min.",
-            v.fit_percent, v.rms_err_lpm, v.max_abs_err_lpm
+            v.metrics.fit_percent, v.rms_err_lpm, v.metrics.max_abs_err
         ))
         .x_label(TIME)
         .panel(

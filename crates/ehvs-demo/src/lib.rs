@@ -16,6 +16,7 @@
 //! | weights, PID tuning (23)–(25) | §4, eqs. (19)–(25), Figure 13 | [`section4`] |
 //! | the paper's gains and P_n | §4 | [`section4`] |
 //! | cascade vs parallel, robustness | §5, Figures 15–17 | [`section5`] |
+//! | the chain on the realistic rig | beyond the paper | [`mismatch`] |
 //!
 //! Independent stages run in parallel (rayon): the paper case beside
 //! Section 2; the compensation check, the PRBS fits and the sine
@@ -176,13 +177,15 @@ pub enum Stage {
     PaperCase,
     /// Cascade vs parallel, robustness.
     ClosedLoop,
+    /// The chain on the realistic rig.
+    ModelMismatch,
     /// Figures, HTML and files.
     Report,
 }
 
 impl Stage {
     /// Every stage, in report order.
-    pub const ALL: [Self; 9] = [
+    pub const ALL: [Self; 10] = [
         Self::InverseModel,
         Self::Compensation,
         Self::LinearDynamics,
@@ -191,6 +194,7 @@ impl Stage {
         Self::PidTuning,
         Self::PaperCase,
         Self::ClosedLoop,
+        Self::ModelMismatch,
         Self::Report,
     ];
 
@@ -206,6 +210,7 @@ impl Stage {
             Self::PidTuning => "pid_tuning",
             Self::PaperCase => "paper_case",
             Self::ClosedLoop => "closed_loop",
+            Self::ModelMismatch => "model_mismatch",
             Self::Report => "report",
         }
     }
@@ -222,6 +227,7 @@ impl Stage {
             Self::PidTuning => "§4 weights, robust PID tuning (23)-(25)",
             Self::PaperCase => "§4 paper's gains and tuning on P_n (13)",
             Self::ClosedLoop => "§5 cascade vs parallel, disturbance, noise",
+            Self::ModelMismatch => "model mismatch: identify, validate, design, run on the realistic rig",
             Self::Report => "report: figures, index.html, files",
         }
     }
@@ -373,7 +379,9 @@ pub fn run(options: &DemoOptions, observer: &dyn DemoObserver) -> Result<DemoRun
             seeds.section5_rig,
         )
     })?;
-    let mismatch = mismatch::run(&inverse, &seeds)?;
+    let (mismatch, t_mis) = timed(observer, Stage::ModelMismatch, || {
+        mismatch::run(&inverse, &seeds, &design)
+    })?;
     let candidates: Vec<_> = section3
         .ident
         .candidates
@@ -396,7 +404,9 @@ pub fn run(options: &DemoOptions, observer: &dyn DemoObserver) -> Result<DemoRun
         design,
         paper_case,
         section5,
-        timings: vec![t_inverse, t_comp, t_dyn, t_val, t_cut, t_pid, t_paper, t_s5],
+        timings: vec![
+            t_inverse, t_comp, t_dyn, t_val, t_cut, t_pid, t_paper, t_s5, t_mis,
+        ],
         total: start.elapsed(),
     })
 }

@@ -6,6 +6,7 @@ use super::comparison::{Row, RunValue, Verdict};
 use super::files;
 use super::{DemoRun, Stage};
 use ehvs::design::check::NormAt;
+use ehvs::ident::validate::MAX_LAG;
 use ehvs_report::{Block, Cell, NoteKind, Report, Section, Status, Table, format_sig};
 
 fn status(v: Verdict) -> Status {
@@ -88,7 +89,10 @@ pub fn build(run: &DemoRun, rows: &[Row]) -> Report {
         .section(section3(run))
         .section(section4(run))
         .section(section5(run))
-        .section(super::mismatch::section(&run.mismatch))
+        .section(super::mismatch::section(
+            &run.mismatch,
+            &run.section5.parallel.metrics,
+        ))
         .section(convergence_section(run))
         .section(files_section(run))
         .section(run_section(run))
@@ -279,8 +283,13 @@ fn section3(run: &DemoRun) -> Section {
         .table(t)
         .figure("fig09")
         .paragraph(format!(
-            "Validation with the paper's sine 4.8 + 4 sin(0.4πt − π/2) L/min over 40 s (Figure 10): fit {:.1} %, mean |y − y_nomi| = {:.4} L/min, RMS {:.4}, largest {:.4} L/min.",
-            v.fit_percent, v.mean_abs_err_lpm, v.rms_err_lpm, v.max_abs_err_lpm
+            "Validation with the paper's sine 4.8 + 4 sin(0.4πt − π/2) L/min over 40 s (Figure 10), computed by `ehvs validate dynamics`'s code: fit {:.1} %, mean |y − y_nomi| = {:.4} L/min, RMS {:.4}, largest {:.4} L/min; residual autocorrelation outside the 99 % band at {} of lags 1–{MAX_LAG}, input–residual correlation at {} of lags 0–{MAX_LAG}.",
+            v.metrics.fit_percent,
+            v.mean_abs_err_lpm,
+            v.rms_err_lpm,
+            v.metrics.max_abs_err,
+            v.metrics.residual_autocorr_outside,
+            v.metrics.cross_corr_outside
         ))
         .figure("fig10")
 }

@@ -664,8 +664,8 @@ impl<'a> Results<'a> {
                 validation: ValidationOut {
                     mean_abs_err_lpm: v.mean_abs_err_lpm,
                     rms_err_lpm: v.rms_err_lpm,
-                    max_abs_err_lpm: v.max_abs_err_lpm,
-                    fit_percent: v.fit_percent,
+                    max_abs_err_lpm: v.metrics.max_abs_err,
+                    fit_percent: v.metrics.fit_percent,
                     initial_state: v.initial_state.name(),
                     rig_seed: v.rig_seed,
                 },

@@ -9,7 +9,9 @@ use super::error::{DemoError, InStage};
 use super::section2::feedforward_run;
 use super::section4::paper_plant;
 use super::{Budget, StageSeeds};
-use ehvs::ident::dynamics::{InitialState, simulate};
+use ehvs::ident::dynamics::InitialState;
+use ehvs::ident::model_structure::LinearModel;
+use ehvs::ident::validate::{DynamicsMetrics, validate_dynamics};
 use ehvs::ident::{DynamicsFit, DynamicsRecord, IdentError, PlantIdentification, identify_plant};
 use ehvs::lti::{BodeData, bode};
 
@@ -110,15 +112,16 @@ pub struct Validation {
     pub mean_abs_err_lpm: f64,
     /// RMS of y − y_nomi, L/min.
     pub rms_err_lpm: f64,
-    /// Largest |y − y_nomi|, L/min.
-    pub max_abs_err_lpm: f64,
-    /// Normalised fit 100·(1 − ‖y − y_nomi‖/‖y − mean y‖), %.
-    pub fit_percent: f64,
+    /// The metrics of `ehvs validate dynamics`: the normalised fit
+    /// 100·(1 − ‖y − y_nomi‖/‖y − mean y‖) %, the largest |y − y_nomi|
+    /// L/min, the residual tests.
+    pub metrics: DynamicsMetrics,
     /// The rig's seed.
     pub rig_seed: u64,
 }
 
-/// Runs the Figure 10 validation of `section3`'s nominal model.
+/// Runs the Figure 10 validation of `section3`'s nominal model with
+/// [`validate_dynamics`], the code of `ehvs validate dynamics`.
 ///
 /// # Errors
 /// [`DemoError`] from the rig run or the model simulation.
@@ -133,35 +136,18 @@ pub fn validate(
     let r = sine.samples();
     let run = feedforward_run(&r, rig, inverse, seed).in_stage(STAGE)?;
     let y = run.run.y_lpm;
-    let nominal = section3.ident.nominal();
-    let x0 = InitialState::Auto.resolve(&r, &y);
     let ts_s = sine.sampling().ts_s();
-    let y_model = simulate(nominal.alpha, nominal.beta, &r, ts_s, x0).in_stage(STAGE)?;
-    let n = y.len() as f64;
-    let (mut sum_abs, mut sum_sq, mut max_abs) = (0.0_f64, 0.0_f64, 0.0_f64);
-    for (a, b) in y.iter().zip(&y_model) {
-        let e = a - b;
-        sum_abs += e.abs();
-        sum_sq += e * e;
-        max_abs = max_abs.max(e.abs());
-    }
-    let mean = y.iter().sum::<f64>() / n;
-    let spread = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>().sqrt();
-    let fit_percent = if spread > 0.0 {
-        100.0 * (1.0 - sum_sq.sqrt() / spread)
-    } else {
-        0.0
-    };
+    let model = LinearModel::from_tf(&section3.ident.nominal().plant, 0.0, ts_s).in_stage(STAGE)?;
+    let v = validate_dynamics(&model, &r, &y, ts_s, InitialState::Auto).in_stage(STAGE)?;
     Ok(Validation {
         t_s: sine.times_s(),
         r_lpm: r,
         y_lpm: y,
-        y_model_lpm: y_model,
-        initial_state: x0,
-        mean_abs_err_lpm: sum_abs / n,
-        rms_err_lpm: (sum_sq / n).sqrt(),
-        max_abs_err_lpm: max_abs,
-        fit_percent,
+        initial_state: v.initial_state,
+        mean_abs_err_lpm: v.mean_abs_err,
+        rms_err_lpm: v.rms_err,
+        metrics: v.metrics,
+        y_model_lpm: v.model_y,
         rig_seed: seed,
     })
 }

@@ -341,3 +341,128 @@ fn a_failed_write_leaves_no_half_report() {
         .collect();
     assert_eq!(left.len(), 1, "{left:?}");
 }
+
+#[test]
+fn figure_10_is_validate_dynamics_and_its_metrics_hold_by_hand() {
+    use ehvs::ident::InitialState;
+    use ehvs::ident::model_structure::LinearModel;
+    use ehvs::ident::validate::validate_dynamics;
+    // Issue 15: Figure 10 is `ehvs validate dynamics`'s code on the run's
+    // record, and its numbers are the plain definitions recomputed here.
+    let (r, _) = shared();
+    let v = &r.validation;
+    let ts_s = v.t_s[1] - v.t_s[0];
+    let model = LinearModel::from_tf(&r.section3.ident.nominal().plant, 0.0, ts_s).unwrap();
+    let lib = validate_dynamics(&model, &v.r_lpm, &v.y_lpm, ts_s, InitialState::Auto).unwrap();
+    assert_eq!(lib.metrics, v.metrics);
+    assert_eq!(lib.model_y, v.y_model_lpm);
+    let n = v.y_lpm.len() as f64;
+    let e: Vec<f64> = v.y_lpm.iter().zip(&v.y_model_lpm).map(|(a, b)| a - b).collect();
+    let mean = v.y_lpm.iter().sum::<f64>() / n;
+    let spread = v.y_lpm.iter().map(|y| (y - mean).powi(2)).sum::<f64>().sqrt();
+    let err = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let fit = 100.0 * (1.0 - err / spread);
+    let max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    assert!(close(v.metrics.fit_percent, fit), "{}", v.metrics.fit_percent);
+    assert!(close(v.metrics.max_abs_err, max));
+    assert!(close(v.rms_err_lpm, err / n.sqrt()));
+    assert!(close(
+        v.mean_abs_err_lpm,
+        e.iter().map(|x| x.abs()).sum::<f64>() / n
+    ));
+}
+
+/// p(jω) of coefficients highest power first (Horner).
+fn poly_at(c: &[f64], w: f64) -> ehvs::lti::Complex64 {
+    let s = ehvs::lti::Complex64::new(0.0, w);
+    c.iter()
+        .fold(ehvs::lti::Complex64::new(0.0, 0.0), |acc, &k| acc * s + k)
+}
+
+#[test]
+fn mismatch_controllers_norms_hold_on_a_dense_grid_and_the_mismatch_costs() {
+    use ehvs::lti::{Complex64, Tf};
+    let (r, _) = shared();
+    let m = &r.mismatch;
+    let tf_at = |p: &Tf, w: f64| poly_at(p.num().coeffs(), w) / poly_at(p.den().coeffs(), w);
+    // An independent evaluation of (24)–(25): S = 1/(1 + P·K), T = P·K/(1 + P·K)
+    // with K = kp + ki/s + kd·s (eq. 14) on 20 000 log-spaced frequencies.
+    for (name, c) in [
+        ("paper", &m.paper.controller),
+        ("auto", &m.auto.controller),
+        ("default", &m.default_controller),
+    ] {
+        let g = c.design.tuning.gains;
+        let w = &c.design.weights;
+        let (mut ws_max, mut wt_max) = (0.0_f64, 0.0_f64);
+        let at = |x: f64| -> (f64, f64) {
+            let k = Complex64::new(g.kp, g.kd * x - g.ki / x);
+            let l = tf_at(&c.design_plant, x) * k;
+            let s = (Complex64::new(1.0, 0.0) + l).inv();
+            (
+                (tf_at(w.ws(), x) * s).norm(),
+                (tf_at(w.wt(), x) * l * s).norm(),
+            )
+        };
+        for i in 0..20_000 {
+            let x = 10f64.powf(-3.0 + 7.0 * f64::from(i) / 19_999.0);
+            let (a, b) = at(x);
+            ws_max = ws_max.max(a);
+            wt_max = wt_max.max(b);
+        }
+        let check = &c.design.tuning.check;
+        if let (Some(s), Some(t)) = (check.ws_s, check.wt_t) {
+            assert!(ws_max <= s.upper_bound * (1.0 + 1e-9), "{name}: {ws_max} > {s:?}");
+            assert!(wt_max <= t.upper_bound * (1.0 + 1e-9), "{name}: {wt_max} > {t:?}");
+            for (norm, i) in [(s, 0), (t, 1)] {
+                if norm.peak_rad_s.is_finite() {
+                    let (a, b) = at(norm.peak_rad_s);
+                    let mine = [a, b][i];
+                    assert!((mine / norm.value - 1.0).abs() < 1e-6, "{name}: {mine} vs {norm:?}");
+                }
+            }
+        }
+        // The design plant: the model's rational part, times the Padé
+        // approximant of its delay.
+        let model = match name {
+            "paper" => Some(&m.paper.model),
+            "auto" => Some(&m.auto.model),
+            _ => None,
+        };
+        if let Some(model) = model {
+            let tau = model.delay_samples as f64 * r.section3.ts_s;
+            assert_eq!(c.pade_delay_s.is_some(), model.delay_samples > 0);
+            for x in [0.1, 1.0, 10.0] {
+                let want = poly_at(&model.num, x) / poly_at(&model.den, x)
+                    * Complex64::new(1.0, -x * tau / 2.0)
+                    / Complex64::new(1.0, x * tau / 2.0);
+                let got = tf_at(&c.design_plant, x);
+                assert!((got - want).norm() <= 1e-9 * want.norm(), "{name} at {x}");
+            }
+            assert_eq!(
+                c.sampled_own.spec.delay_samples as usize,
+                model.delay_samples
+            );
+        }
+        assert_eq!(
+            c.sampled_auto.spec.delay_samples as usize,
+            m.auto.model.delay_samples
+        );
+        let t = &c.tracking.metrics;
+        assert_eq!(t.samples, 1001, "{name}");
+        assert!(t.tracking_rms_lpm.is_finite() && t.tracking_max_lpm.is_finite());
+    }
+    // The same controller costs more on the realistic rig than on the
+    // default one (Section 5).
+    assert!(
+        m.default_controller.tracking.metrics.tracking_rms_lpm
+            > r.section5.parallel.metrics.tracking_rms_lpm
+    );
+    let v = results(&report_dir());
+    for k in ["paper", "auto"] {
+        let t = &v["model_mismatch"][k]["controller"]["tracking"]["tracking_rms"];
+        assert!(t.as_f64().unwrap() > 0.0, "{k}: {t}");
+    }
+    assert!(v["model_mismatch"]["default_controller"]["kp"].is_number());
+}
