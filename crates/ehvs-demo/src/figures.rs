@@ -133,53 +133,35 @@ fn fig08(run: &DemoRun) -> Figure {
     let mut mag = Panel::new("Magnitude (dB)").title("(a) magnitude");
     let mut phase = Panel::new("Phase (°)").title("(b) phase");
     let label = format!("identified models ({n})");
+    let grey = |x: &[f64], y: Vec<f64>| {
+        Series::line(label.clone(), x.to_vec(), y)
+            .color(color::GREY)
+            .width(1)
+    };
     for (i, b) in id.bode.iter().enumerate() {
         if i == k {
             continue;
         }
-        mag = mag.series(
-            Series::line(label.clone(), b.w_rad_s.clone(), b.mag_db.clone())
-                .color(color::GREY)
-                .width(1),
-        );
-        phase = phase.series(
-            Series::line(label.clone(), b.w_rad_s.clone(), b.phase_deg.clone())
-                .color(color::GREY)
-                .width(1),
-        );
+        mag = mag.series(grey(&b.w_rad_s, b.mag_db.clone()));
+        phase = phase.series(grey(&b.w_rad_s, b.phase_deg.clone()));
     }
     let nb = &id.bode[k];
     let pn = &run.section3.paper_bode;
-    mag = mag
-        .series(
-            Series::line("P_n of eq. (13)", pn.w_rad_s.clone(), pn.mag_db.clone())
-                .color(color::BLACK)
-                .dashed()
-                .width(1),
-        )
-        .series(
-            Series::line(
-                "nominal P_n (this run)",
-                nb.w_rad_s.clone(),
-                nb.mag_db.clone(),
+    // The paper's P_n (dashed) and this run's nominal (red) on a panel.
+    let references = |panel: Panel, paper: &[f64], nominal: &[f64]| {
+        panel
+            .series(paper_series(&pn.w_rad_s, paper.to_vec()))
+            .series(
+                Series::line(
+                    "nominal P_n (this run)",
+                    nb.w_rad_s.clone(),
+                    nominal.to_vec(),
+                )
+                .color(color::RED),
             )
-            .color(color::RED),
-        );
-    phase = phase
-        .series(
-            Series::line("P_n of eq. (13)", pn.w_rad_s.clone(), pn.phase_deg.clone())
-                .color(color::BLACK)
-                .dashed()
-                .width(1),
-        )
-        .series(
-            Series::line(
-                "nominal P_n (this run)",
-                nb.w_rad_s.clone(),
-                nb.phase_deg.clone(),
-            )
-            .color(color::RED),
-        );
+    };
+    mag = references(mag, &pn.mag_db, &nb.mag_db);
+    phase = references(phase, &pn.phase_deg, &nb.phase_deg);
     let nominal = &id.candidates[k].plant;
     let rel = |p: &ehvs::lti::Tf| -> Vec<f64> {
         nb.w_rad_s
@@ -195,19 +177,10 @@ fn fig08(run: &DemoRun) -> Figure {
         .y_log();
     for (i, c) in id.candidates.iter().enumerate() {
         if i != k {
-            dev = dev.series(
-                Series::line(label.clone(), nb.w_rad_s.clone(), rel(&c.plant))
-                    .color(color::GREY)
-                    .width(1),
-            );
+            dev = dev.series(grey(&nb.w_rad_s, rel(&c.plant)));
         }
     }
-    dev = dev.series(
-        Series::line("P_n of eq. (13)", nb.w_rad_s.clone(), rel(&paper_plant()))
-            .color(color::BLACK)
-            .dashed()
-            .width(1),
-    );
+    dev = dev.series(paper_series(&nb.w_rad_s, rel(&paper_plant())));
     Figure::new("fig08", "Figure 8. Bode diagrams of the identified models")
         .caption(format!(
             "The {n} models of eq. (11) fitted by eq. (12), one per PRBS repetition (grey), and the nominal one (red, repetition {}): the smallest worst-case relative distance to the others over {:.3}–{:.1} rad/s ({:.2} %). The repetitions differ only in their sensor noise, so (a) and (b) overlay; (c) shows their spread. Dashed: the paper's P_n.",
@@ -221,6 +194,14 @@ fn fig08(run: &DemoRun) -> Figure {
         .panel(mag)
         .panel(phase)
         .panel(dev)
+}
+
+/// The paper's P_n in Figure 8: thin, black, dashed.
+fn paper_series(w_rad_s: &[f64], y: Vec<f64>) -> Series {
+    Series::line("P_n of eq. (13)", w_rad_s.to_vec(), y)
+        .color(color::BLACK)
+        .dashed()
+        .width(1)
 }
 
 fn fig09(run: &DemoRun) -> Figure {

@@ -227,7 +227,9 @@ impl Stage {
             Self::PidTuning => "§4 weights, robust PID tuning (23)-(25)",
             Self::PaperCase => "§4 paper's gains and tuning on P_n (13)",
             Self::ClosedLoop => "§5 cascade vs parallel, disturbance, noise",
-            Self::ModelMismatch => "model mismatch: identify, validate, design, run on the realistic rig",
+            Self::ModelMismatch => {
+                "model mismatch: identify, validate, design, run on the realistic rig"
+            }
             Self::Report => "report: figures, index.html, files",
         }
     }

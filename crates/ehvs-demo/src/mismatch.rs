@@ -26,13 +26,13 @@ use ehvs::design::DesignError;
 use ehvs::design::check::DEFAULT_MARGIN;
 use ehvs::design::cutoff::CutoffChoice;
 use ehvs::design::sampled::{SampledCheck, SampledSpec, sampled_check};
-use ehvs::lti::Tf;
 use ehvs::ident::model_structure::{
     DEFAULT_MARGIN_PERCENT, IoRecord, LinearModel, ModelStructure, StructureSelection,
     cross_validate,
 };
 use ehvs::ident::validate::{DynamicsMetrics, validate_dynamics};
 use ehvs::ident::{DynamicsFit, DynamicsRecord, InitialState, StructureFit, identify_plant};
+use ehvs::lti::Tf;
 use ehvs::rig::RigConfig;
 use ehvs::rig::mismatch::MismatchConfig;
 use ehvs::signal::{Prbs, Signal, Sine};
@@ -633,16 +633,13 @@ pub fn section(m: &Mismatch, reference: &Metrics) -> ehvs_report::Section {
         &m.default_controller,
     );
     let sig = |x: f64| ehvs_report::format_sig(x, 4);
-    let feasibility = |name: &str, d: &Design| -> String {
+    let feasibility = |on: &str, d: &Design| -> String {
         if d.tuning.feasible {
-            format!(
-                "on the {name} (24)–(25) hold at f_c = {} Hz",
-                sig(d.cutoff_hz())
-            )
+            format!("{on} (24)–(25) hold at f_c = {} Hz", sig(d.cutoff_hz()))
         } else {
             let tried: Vec<String> = d.attempts.iter().map(|a| sig(a.cutoff_hz)).collect();
             format!(
-                "on the {name} no cutoff tried ({} Hz) meets (24)–(25), and the design keeps the least-violating gains at {} Hz",
+                "{on} no cutoff tried ({} Hz) meets (24)–(25), and the design keeps the least-violating gains at {} Hz",
                 tried.join(", "),
                 sig(d.cutoff_hz())
             )
@@ -653,8 +650,8 @@ pub fn section(m: &Mismatch, reference: &Metrics) -> ehvs_report::Section {
         "Closed loop: the cutoff rule on a sine experiment of the realistic rig (seed {}) gives f_c = {} Hz, and the Section 4 design is run on each model (the delay of the cross-validated model as a Padé approximant), then in the parallel structure on the realistic rig. {}; {}. The search box of the gains is |k_p| ≤ {} on the paper-order model and ≤ {} on the cross-validated one: (25)'s high-frequency weight M₂/N₂² caps the loop gain wherever the model has not rolled off, and the cross-validated model keeps a high-frequency gain of {} (relative degree {}). On the triangle of Section 5.1, the controller designed on the paper's second-order model tracks with RMS error {} L/min (largest {}), the one designed on the cross-validated model {} L/min (largest {}), and Section 4's controller {} L/min (largest {}; {} L/min, largest {}, on the default rig in Section 5). Checked on the sampled loop of the cross-validated model, which has the rig's extra lag, the paper-order design is {}; the cross-validated design {}; Section 4's controller {}.",
         m.spectrum_seed,
         sig(m.cutoff.cutoff_hz),
-        feasibility("paper-order model", &p.design),
-        feasibility("cross-validated model", &a.design),
+        feasibility("On the paper-order model", &p.design),
+        feasibility("on the cross-validated model", &a.design),
         sig(p.design.tuning.bounds.kp[1]),
         sig(a.design.tuning.bounds.kp[1]),
         sig(hf_gain),

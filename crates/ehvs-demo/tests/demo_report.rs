@@ -357,14 +357,28 @@ fn figure_10_is_validate_dynamics_and_its_metrics_hold_by_hand() {
     assert_eq!(lib.metrics, v.metrics);
     assert_eq!(lib.model_y, v.y_model_lpm);
     let n = v.y_lpm.len() as f64;
-    let e: Vec<f64> = v.y_lpm.iter().zip(&v.y_model_lpm).map(|(a, b)| a - b).collect();
+    let e: Vec<f64> = v
+        .y_lpm
+        .iter()
+        .zip(&v.y_model_lpm)
+        .map(|(a, b)| a - b)
+        .collect();
     let mean = v.y_lpm.iter().sum::<f64>() / n;
-    let spread = v.y_lpm.iter().map(|y| (y - mean).powi(2)).sum::<f64>().sqrt();
+    let spread = v
+        .y_lpm
+        .iter()
+        .map(|y| (y - mean).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let err = e.iter().map(|x| x * x).sum::<f64>().sqrt();
     let fit = 100.0 * (1.0 - err / spread);
     let max = e.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
-    assert!(close(v.metrics.fit_percent, fit), "{}", v.metrics.fit_percent);
+    assert!(
+        close(v.metrics.fit_percent, fit),
+        "{}",
+        v.metrics.fit_percent
+    );
     assert!(close(v.metrics.max_abs_err, max));
     assert!(close(v.rms_err_lpm, err / n.sqrt()));
     assert!(close(
@@ -413,13 +427,22 @@ fn mismatch_controllers_norms_hold_on_a_dense_grid_and_the_mismatch_costs() {
         }
         let check = &c.design.tuning.check;
         if let (Some(s), Some(t)) = (check.ws_s, check.wt_t) {
-            assert!(ws_max <= s.upper_bound * (1.0 + 1e-9), "{name}: {ws_max} > {s:?}");
-            assert!(wt_max <= t.upper_bound * (1.0 + 1e-9), "{name}: {wt_max} > {t:?}");
+            assert!(
+                ws_max <= s.upper_bound * (1.0 + 1e-9),
+                "{name}: {ws_max} > {s:?}"
+            );
+            assert!(
+                wt_max <= t.upper_bound * (1.0 + 1e-9),
+                "{name}: {wt_max} > {t:?}"
+            );
             for (norm, i) in [(s, 0), (t, 1)] {
                 if norm.peak_rad_s.is_finite() {
                     let (a, b) = at(norm.peak_rad_s);
                     let mine = [a, b][i];
-                    assert!((mine / norm.value - 1.0).abs() < 1e-6, "{name}: {mine} vs {norm:?}");
+                    assert!(
+                        (mine / norm.value - 1.0).abs() < 1e-6,
+                        "{name}: {mine} vs {norm:?}"
+                    );
                 }
             }
         }
