@@ -18,7 +18,9 @@
 //! approximant (1 − sKT/2)/(1 + sKT/2); the gains are then checked on the
 //! sampled loop that runs (T of the run, z^−K exact, [`sampled_check`]),
 //! on their own model and on the cross-validated one, which stands in for
-//! the rig.
+//! the rig. Section 4's controller (designed on the default rig's nominal
+//! model) is checked and run the same way: what the mismatch costs a
+//! controller designed on the idealised rig.
 
 use ehvs::core::inverse::InversePiParams;
 use ehvs::core::structure::StructureKind;
