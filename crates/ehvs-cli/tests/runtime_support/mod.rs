@@ -69,8 +69,50 @@ impl Server {
 
     /// As [`start`](Self::start), with more flags (`--profile`, …).
     pub fn start_with(listen: &str, time_scale: f64, seed: u64, extra: &[&str]) -> Self {
+        let (mut child, line, events) = Self::spawn(&["--listen", listen], time_scale, seed, extra);
+        let addr = line
+            .strip_prefix("ehvs rig-server: listening on ")
+            .unwrap_or_else(|| {
+                let _ = child.kill();
+                panic!("unexpected first line {line:?}")
+            })
+            .parse()
+            .unwrap();
+        Self {
+            child,
+            addr,
+            events,
+        }
+    }
+
+    /// `ehvs rig-server --profile PROFILE` of an RTU profile (served on its
+    /// serial line); waits for its first line, which must name `serial`.
+    /// Its `addr` is 0.0.0.0:0.
+    pub fn start_rtu(profile: &Path, serial: &str, time_scale: f64, seed: u64) -> Self {
+        let profile = profile.to_str().unwrap();
+        let (mut child, line, events) = Self::spawn(&["--profile", profile], time_scale, seed, &[]);
+        if !line.starts_with(&format!("ehvs rig-server: serving Modbus RTU on {serial} ")) {
+            let _ = child.kill();
+            panic!("unexpected first line {line:?}");
+        }
+        Self {
+            child,
+            addr: SocketAddr::from(([0, 0, 0, 0], 0)),
+            events,
+        }
+    }
+
+    /// Spawns `ehvs rig-server ARGS --time-scale … --seed … EXTRA`, collects
+    /// its stderr, and returns it with its first line of stdout (trimmed).
+    fn spawn(
+        args: &[&str],
+        time_scale: f64,
+        seed: u64,
+        extra: &[&str],
+    ) -> (Child, String, std::sync::Arc<std::sync::Mutex<String>>) {
         let mut child = ehvs()
-            .args(["rig-server", "--listen", listen])
+            .arg("rig-server")
+            .args(args)
             .args(["--time-scale", &time_scale.to_string()])
             .args(["--seed", &seed.to_string()])
             .args(extra)
@@ -93,20 +135,7 @@ impl Server {
         reader.read_line(&mut line).expect("rig-server output");
         // Keep draining its output so that it never writes into a closed pipe.
         std::thread::spawn(move || std::io::copy(&mut reader, &mut std::io::sink()));
-        let addr = line
-            .trim()
-            .strip_prefix("ehvs rig-server: listening on ")
-            .unwrap_or_else(|| {
-                let _ = child.kill();
-                panic!("unexpected first line {line:?}")
-            })
-            .parse()
-            .unwrap();
-        Self {
-            child,
-            addr,
-            events,
-        }
+        (child, line.trim().to_owned(), events)
     }
 
     /// Its stderr so far.
@@ -299,4 +328,89 @@ pub fn number_after(text: &str, key: &str) -> f64 {
         .unwrap()
         .parse()
         .unwrap()
+}
+
+/// Runs `attempt` until `clean` accepts its outcome, at most three times,
+/// and returns the last outcome. `clean` says why an outcome is to be
+/// repeated (a fault or a slip of a loaded machine); it must not assert:
+/// the caller checks the returned outcome, after the retry decision.
+pub fn until_clean<T>(
+    what: &str,
+    mut attempt: impl FnMut() -> T,
+    clean: impl Fn(&T) -> Result<(), String>,
+) -> T {
+    let mut out = attempt();
+    for k in 2..=3 {
+        match clean(&out) {
+            Ok(()) => break,
+            Err(why) => {
+                eprintln!("{what}: run {} {why}; again ({k} of 3)", k - 1);
+                out = attempt();
+            }
+        }
+    }
+    out
+}
+
+/// A finished process's stdout and stderr, as text.
+pub fn texts(out: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// One register item of a test profile: type, word order, two raw points.
+#[derive(Debug, Clone, Copy)]
+pub struct Item {
+    /// `i16` … `f32`.
+    pub ty: &'static str,
+    /// `high-first` or `low-first`.
+    pub order: &'static str,
+    /// Two raw points.
+    pub raw: [f64; 2],
+}
+
+/// A test profile as in crates/ehvs-runtime/tests/common: the command in
+/// holding register 0 over [-10, 10] V, the flow at register 10 of
+/// `flow_table` over [-40, 40] L/min, the unit id, extra sections as
+/// written.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// The command.
+    pub command: Item,
+    /// The flow.
+    pub flow: Item,
+    /// `input` or `holding`.
+    pub flow_table: &'static str,
+    /// Unit id.
+    pub unit_id: u8,
+    /// More TOML.
+    pub extra: String,
+}
+
+/// Raw points that carry the native map's counts: the same information.
+pub const I16_COUNTS: [f64; 2] = [-32767.0, 32767.0];
+/// Offset binary: counts + 32767.
+pub const OFFSET_COUNTS: [f64; 2] = [0.0, 65534.0];
+
+/// The TOML text of `spec` over TCP at `address`.
+pub fn profile_text(address: &str, spec: &Spec) -> String {
+    format!(
+        "[device]\nprotocol = \"tcp\"\naddress = \"{address}\"\nunit_id = {}\ntimeout_ms = 50\n\n\
+         [command]\nregister = 0\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nvolts = [-10.0, 10.0]\n\
+         min_v = -10.0\nmax_v = 10.0\nsafe_v = 0.0\n\n\
+         [flow]\ntable = \"{}\"\nregister = 10\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nlpm = [-40.0, 40.0]\n\n{}",
+        spec.unit_id,
+        spec.command.ty,
+        spec.command.order,
+        spec.command.raw[0],
+        spec.command.raw[1],
+        spec.flow_table,
+        spec.flow.ty,
+        spec.flow.order,
+        spec.flow.raw[0],
+        spec.flow.raw[1],
+        spec.extra
+    )
 }
