@@ -24,6 +24,7 @@ use ehvs::core::structure::Controller;
 use ehvs_live::{Dashboard, DashboardConfig, LiveRecord, Publisher};
 use ehvs_runtime::control_loop::{CycleObserver, CycleRecord};
 use ehvs_runtime::profile::DeviceProfile;
+use ehvs_runtime::register_map::native_profile;
 use ehvs_runtime::session::{Session, SessionReport};
 use ehvs_runtime::stop::{StopCause, StopFlag};
 
@@ -35,8 +36,25 @@ use crate::output::Status;
 pub enum Target<'a> {
     /// ehvs's own register map at `HOST:PORT` (`--modbus`).
     Modbus(&'a str),
-    /// The device of a profile file (`--device`).
-    Device(&'a Path),
+    /// The device of a profile (`--device`), as read from that file.
+    Device(&'a Path, &'a DeviceProfile),
+}
+
+impl Target<'_> {
+    /// The commands the device takes, `(min_v, max_v)`, V: the profile's
+    /// (the controller is limited to them), ±10 V for ehvs's own map.
+    #[must_use]
+    pub fn command_range_v(&self) -> (f64, f64) {
+        let native;
+        let command = match self {
+            Self::Modbus(_) => {
+                native = native_profile();
+                &native.command
+            }
+            Self::Device(_, profile) => &profile.command,
+        };
+        (command.min_v, command.max_v)
+    }
 }
 
 /// The fault and slip limits a command applies when the flags do not say.
@@ -98,7 +116,7 @@ pub fn run_session<C: Controller + Send>(
     } = plan;
     let mut builder = match target {
         Target::Modbus(addr) => Session::native(addr, ts_s),
-        Target::Device(path) => Session::for_profile(DeviceProfile::read(path)?, ts_s),
+        Target::Device(_, profile) => Session::for_profile(profile.clone(), ts_s),
     };
     if let Some(x) = flags.time_scale {
         builder = builder.time_scale(x);

@@ -4,8 +4,9 @@
 //! nothing run), each exit status (130 SIGINT, 143 SIGTERM in
 //! runtime_fault, 3 over `--max-faults`, 2 when the safe command could not
 //! be written at exit, also with stdout closed), the rig server's command
-//! watchdog after the client hung and after it was killed, and a second
-//! writer refused while a run goes on.
+//! watchdog after the client hung and after it was killed, a second
+//! writer refused while a run goes on, and commands limited (not faulted)
+//! to a profile's narrower [min_v, max_v].
 //!
 //! The expectations come from the rules and from the register map
 //! (crates/ehvs-runtime/REGISTERS.md: status bit 4 = command watchdog,
@@ -21,7 +22,7 @@ use std::time::{Duration, Instant};
 
 use runtime_support::{
     Guard, Server, controller_files, ehvs, ehvs_run, ehvs_run_device, native_profile_at,
-    number_after, read_log, serial, signal, success_stdout, wait_rows,
+    number_after, read_log, serial, signal, success_stdout, texts, until_clean, wait_rows,
 };
 use tokio_modbus::client::{Context, Reader as _, Writer as _};
 use tokio_modbus::{ExceptionCode, Slave};
@@ -493,5 +494,62 @@ fn a_second_writer_is_refused_during_a_run() {
         if let Some(c) = r.v_confirmed {
             assert!((c - r.v).abs() <= 10.0 / 32767.0, "{r:?}");
         }
+    }
+}
+
+/// The profile schema: "commands are limited to [min_v, max_v]". A device
+/// that takes [-2, 5] V only, and a reference beyond what 5 V gives (the
+/// rig gives about 7.7 L/min at 5 V): the controller's command stops at 5 V
+/// (the logged command is the limited one, and the device confirms it),
+/// nothing faults, and the anti-windup knows the limit: once the reference
+/// is reachable again the flow tracks it at once (a PID that integrated the
+/// 7 s of up to 22 L/min of error would hold the valve at 5 V for seconds
+/// more).
+#[test]
+fn commands_are_limited_to_the_profiles_range() {
+    let _serial = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let (inv, pid) = controller_files(dir.path());
+    let log = dir.path().join("run.csv");
+    let profile = dir.path().join("narrow.toml");
+    let out = until_clean(
+        "limited",
+        || {
+            let server = Server::start("127.0.0.1:0", 10.0, 8);
+            native_profile_at(
+                &profile,
+                server.addr,
+                &[("min_v = -10.0\nmax_v = 10.0", "min_v = -2.0\nmax_v = 5.0")],
+            );
+            // Up to 30 L/min and back in 20 s.
+            ehvs_run_device(&profile, &inv, &pid)
+                .args(["--reference", "triangle:0.05:30", "--duration", "20"])
+                .args(["--time-scale", "10", "--force"])
+                .args(["--log", log.to_str().unwrap()])
+                .output()
+                .unwrap()
+        },
+        |o| match texts(o) {
+            (_, e) if !o.status.success() => Err(format!("failed: {e}")),
+            (s, _) if !s.contains("io errors: 0 cycles") => Err(format!("faulted: {s}")),
+            _ => Ok(()),
+        },
+    );
+    let stdout = success_stdout(&out);
+    let rows = read_log(&log);
+    assert_eq!(rows.len(), 201, "{stdout}");
+    assert!(rows.iter().all(|r| !r.io_error && !r.safe), "{stdout}");
+    let lsb = 10.0 / 32767.0;
+    for r in &rows {
+        assert!((-2.0..=5.0).contains(&r.v), "{r:?}");
+        let confirmed = r.v_confirmed.unwrap();
+        assert!((confirmed - r.v).abs() <= lsb, "{r:?}");
+    }
+    let at_limit = rows.iter().filter(|r| r.v == 5.0).count();
+    assert!(at_limit >= 100, "{at_limit} rows at 5 V\n{stdout}");
+    let falling = rows.iter().filter(|r| r.t > 10.5 && r.y_d < 6.0);
+    for r in falling {
+        let e = (r.y_d - r.y.unwrap()).abs();
+        assert!(e < 0.75, "wound up: {r:?}\n{stdout}");
     }
 }

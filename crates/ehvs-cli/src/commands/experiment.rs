@@ -270,7 +270,7 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
     } = match &rig {
         Rig::Virtual(rig) => run.on_virtual_rig(rig, seed)?,
         Rig::Modbus(addr) => run.on_device(Target::Modbus(addr))?,
-        Rig::Device(path, _) => run.on_device(Target::Device(path))?,
+        Rig::Device(path, profile) => run.on_device(Target::Device(path, profile))?,
     };
     let t = signal.t_s();
     match mode {
@@ -412,7 +412,7 @@ impl Run<'_> {
         };
         let name = match target {
             Target::Modbus(addr) => addr.to_owned(),
-            Target::Device(path) => path.display().to_string(),
+            Target::Device(path, _) => path.display().to_string(),
         };
         let log_note = rt.log.as_ref().map_or_else(String::new, |p| {
             format!(" (every cycle is in {})", p.display())
@@ -443,9 +443,11 @@ impl Run<'_> {
                     .map_err(not_written)?
             }
             Mode::Compensated => {
+                // Φ̂⁻¹[r] limited to the device's [min_v, max_v].
                 let spec = ControllerSpec::feedforward(self.inverse);
+                let (min_v, max_v) = target.command_range_v();
                 let (mut c, _) = spec
-                    .build(self.ts_s, COMMAND_FULL_SCALE_V, x)
+                    .build_in_range(self.ts_s, min_v, max_v, x)
                     .map_err(|e| anyhow!(e).context("--inverse"))?;
                 let info = live(
                     "compensated",

@@ -9,7 +9,8 @@
 //! controller file (`design pid --out controller.toml`; a pid.toml with
 //! only kp/ki/kd reads as one), k_v given by `--kv`, the file, or the
 //! inverse model's mean slope along the reference) and writes the valve
-//! command. A controller file designed for another sample time is refused. A failed, timed-out
+//! command, limited to the device's `[min_v, max_v]` (the profile's; ±10 V
+//! for ehvs's map: the actuator range, which the anti-windup knows). A controller file designed for another sample time is refused. A failed, timed-out
 //! (timeout: the profile's, at most 0.4 of the wall period) or
 //! out-of-range read or write commands the safe value and flags the row;
 //! the link is reopened with backoff while the loop keeps its rate. Ctrl-C
@@ -32,7 +33,7 @@ use ehvs::core::structure::StructureKind;
 use ehvs::data::controller_file::read_controller_file;
 use ehvs::data::inverse_file::read_inverse_file;
 use ehvs::sim::{ControllerSpec, Metrics, MetricsConfig, Scenario, Series, sample_reference};
-use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
+use ehvs_runtime::profile::DeviceProfile;
 use ehvs_runtime::session::SessionReport;
 use ehvs_runtime::stop::StopCause;
 
@@ -131,15 +132,22 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
     if let Some(kv) = args.kv {
         spec.kv_v_per_lpm = Some(kv);
     }
-    let (mut controller, kv) = spec
-        .build(ts, COMMAND_FULL_SCALE_V, &y_d)
-        .with_context(|| format!("--inverse {}, --pid {pid_name}", args.inverse.display()))?;
-    let structure_name = spec.structure.as_str();
-    let target = match (&args.modbus, &args.realtime.device) {
-        (_, Some(path)) => Target::Device(path),
+    let profile = match &args.realtime.device {
+        Some(path) => Some((path, DeviceProfile::read(path)?)),
+        None => None,
+    };
+    let target = match (&args.modbus, &profile) {
+        (_, Some((path, profile))) => Target::Device(path, profile),
         (Some(addr), None) => Target::Modbus(addr),
         (None, None) => anyhow::bail!("give the rig: --modbus ADDR or --device FILE"),
     };
+    // Commands are limited to the device's [min_v, max_v] (the actuator and
+    // the anti-windup), not faulted beyond it.
+    let (min_v, max_v) = target.command_range_v();
+    let (mut controller, kv) = spec
+        .build_in_range(ts, min_v, max_v, &y_d)
+        .with_context(|| format!("--inverse {}, --pid {pid_name}", args.inverse.display()))?;
+    let structure_name = spec.structure.as_str();
     let live = LiveInfo {
         title: format!("ehvs run: {structure_name} controller"),
         controller: serde_json::json!({

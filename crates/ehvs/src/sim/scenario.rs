@@ -362,7 +362,23 @@ impl ControllerSpec {
         full_scale_v: f64,
         reference_lpm: &[f64],
     ) -> Result<(Structure<InversePi>, Option<f64>), SimError> {
-        let actuator = Actuator::new(-full_scale_v, full_scale_v)?;
+        self.build_in_range(ts_s, -full_scale_v, full_scale_v, reference_lpm)
+    }
+
+    /// As [`build`](Self::build) for the valve range `[min_v, max_v]` (a
+    /// device whose commands are limited to less than its full scale): the
+    /// actuator, the feedforward's range and the anti-windup all use it.
+    ///
+    /// # Errors
+    /// Any [`SimError`] from the parts (an empty or non-finite range).
+    pub fn build_in_range(
+        &self,
+        ts_s: f64,
+        min_v: f64,
+        max_v: f64,
+        reference_lpm: &[f64],
+    ) -> Result<(Structure<InversePi>, Option<f64>), SimError> {
+        let actuator = Actuator::new(min_v, max_v)?;
         let volt_range = actuator.range();
         let ff = InversePi::new(self.inverse, volt_range)?;
         let mut pid = Pid::new(self.gains, ts_s)?
