@@ -23,41 +23,48 @@ mod runtime_support;
 use std::path::Path;
 
 use ehvs::data::csv::read_table;
-use runtime_support::{Server, ehvs, native_profile_at, serial};
+use runtime_support::{
+    Server, ehvs, native_profile_at, serial, success_stdout, texts, triangle, until_clean,
+};
 
 const SEED: u64 = 5;
 
 fn experiment_over_modbus(signal: &Path, out: &Path, profile: Option<&Path>) -> String {
-    let mut last = String::new();
-    for attempt in 1..=3 {
-        let server = Server::start("127.0.0.1:0", 10.0, SEED);
-        let mut c = ehvs();
-        c.args(["experiment", "--signal", signal.to_str().unwrap()])
-            .args(["--out", out.to_str().unwrap(), "--time-scale", "10"])
-            // Slips are judged below, not by the strict default.
-            .args(["--max-slips", "1000"]);
-        match profile {
-            Some(p) => {
-                native_profile_at(p, server.addr, &[]);
-                c.arg("--device").arg(p)
+    let o = until_clean(
+        "experiment",
+        || {
+            let server = Server::start("127.0.0.1:0", 10.0, SEED);
+            let mut c = ehvs();
+            c.args(["experiment", "--signal", signal.to_str().unwrap()])
+                .args(["--out", out.to_str().unwrap(), "--time-scale", "10"])
+                // Slips are judged below, not by the strict default.
+                .args(["--max-slips", "1000"]);
+            match profile {
+                Some(p) => {
+                    native_profile_at(p, server.addr, &[]);
+                    c.arg("--device").arg(p)
+                }
+                None => c.args(["--modbus", &server.addr.to_string()]),
+            };
+            c.output().unwrap()
+        },
+        // Only a faulted (no file written) or slipped run is repeated.
+        |o| match texts(o) {
+            (s, e) if !o.status.success() && e.contains("not written") => {
+                Err(format!("faulted: {s}{e}"))
             }
-            None => c.args(["--modbus", &server.addr.to_string()]),
-        };
-        let o = c.output().unwrap();
-        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
-        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
-        if o.status.success() && (stdout.contains(" 0 sample slips") || attempt == 3) {
-            return stdout;
-        }
-        // Only a faulted or slipped run may be repeated.
-        assert!(
-            o.status.success() || stderr.contains("not written"),
-            "{stdout}{stderr}"
-        );
-        eprintln!("attempt {attempt}: {stdout}{stderr}");
-        last = format!("{stdout}{stderr}");
-    }
-    panic!("three runs faulted or slipped; the last: {last}");
+            (s, _) if o.status.success() && !s.contains(" 0 sample slips") => {
+                Err(format!("slipped: {s}"))
+            }
+            _ => Ok(()),
+        },
+    );
+    let (stdout, stderr) = texts(&o);
+    assert!(
+        o.status.success(),
+        "three runs faulted, or one failed: {stdout}{stderr}"
+    );
+    stdout
 }
 
 #[test]
@@ -66,25 +73,11 @@ fn modbus_experiments_equal_the_virtual_rig() {
     let dir = tempfile::tempdir().unwrap();
     let p = |name: &str| dir.path().join(name);
     let ok = |args: &[&str]| {
-        let o = ehvs().args(args).output().unwrap();
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        success_stdout(&ehvs().args(args).output().unwrap());
     };
     // A 30 s triangle (3 s of wall time) and the paper's 25 s PRBS.
     let tri = p("tri.csv");
-    ok(&[
-        "signal",
-        "triangle",
-        "--freq-hz",
-        "0.05",
-        "--duration-s",
-        "30",
-        "--out",
-        tri.to_str().unwrap(),
-    ]);
+    triangle(&tri, "0.05", "30");
     let prbs = p("prbs.csv");
     ok(&["signal", "prbs", "--out", prbs.to_str().unwrap()]);
     let native = p("native.toml");

@@ -14,30 +14,24 @@ mod runtime_support;
 
 use std::io::{BufRead as _, BufReader};
 use std::net::SocketAddr;
-use std::process::Stdio;
 use std::time::Duration;
 
 use live_support::{EventStream, get, parse_event};
-use runtime_support::{Guard, Server, controller_files, ehvs_run, read_log, serial};
+use runtime_support::{Bench, Guard, Server, read_log, serial};
 
 #[test]
 fn every_event_is_its_log_row() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
+    let log = &b.log;
     let server = Server::start("127.0.0.1:0", 10.0, 8);
     // 30 s at time scale 10: 301 cycles of 10 ms.
-    let mut child = ehvs_run(server.addr, &inv, &pid)
-        .args(["--duration", "30", "--time-scale", "10"])
-        .args(["--dashboard", "127.0.0.1:0"])
-        .args(["--log", log.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut run = Guard(Some(child));
+    let mut run = Guard::spawn(
+        b.run(server.addr)
+            .args(["--duration", "30", "--time-scale", "10"])
+            .args(["--dashboard", "127.0.0.1:0"]),
+    );
+    let mut err = BufReader::new(run.0.as_mut().unwrap().stderr.take().unwrap());
     let mut line = String::new();
     err.read_line(&mut line).unwrap();
     let url = line
@@ -73,7 +67,7 @@ fn every_event_is_its_log_row() {
     assert_eq!(fin["cycles"], 301);
     assert!(fin["metrics"].is_object(), "{fin}");
 
-    let rows = read_log(&log);
+    let rows = read_log(log);
     assert_eq!(rows.len(), 301);
     // The viewer connected during the run: it gets the cycles from then
     // on, in order and without a gap (one viewer, nothing decimated).

@@ -17,12 +17,11 @@
 mod runtime_support;
 
 use std::net::SocketAddr;
-use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use runtime_support::{
-    Guard, Server, controller_files, ehvs, ehvs_run, ehvs_run_device, native_profile_at,
-    number_after, read_log, serial, signal, success_stdout, texts, until_clean, wait_rows,
+    Bench, Guard, Server, ehvs, ehvs_run, native_profile_at, number_after, read_log, serial,
+    signal, success_stdout, texts, triangle, until_clean,
 };
 use tokio_modbus::client::{Context, Reader as _, Writer as _};
 use tokio_modbus::{ExceptionCode, Slave};
@@ -92,9 +91,8 @@ fn eventually(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
 #[test]
 fn run_and_device_check_through_an_f32_profile() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let server_profile = dir.path().join("server.toml");
+    let b = Bench::new();
+    let server_profile = b.path("server.toml");
     std::fs::write(&server_profile, f32_profile("127.0.0.1:1".parse().unwrap())).unwrap();
     let server = Server::start_with(
         "127.0.0.1:0",
@@ -102,7 +100,7 @@ fn run_and_device_check_through_an_f32_profile() {
         3,
         &["--profile", server_profile.to_str().unwrap()],
     );
-    let profile = dir.path().join("device.toml");
+    let profile = b.path("device.toml");
     std::fs::write(&profile, f32_profile(server.addr)).unwrap();
 
     // device check: reads, writes nothing.
@@ -130,14 +128,13 @@ fn run_and_device_check_through_an_f32_profile() {
     assert!(server.wait_event("session started", Duration::from_secs(5)));
 
     // 5 s at time scale 10: 51 cycles, every one logged.
-    let log = dir.path().join("run.csv");
-    let out = ehvs_run_device(&profile, &inv, &pid)
+    let out = b
+        .run_device(&profile)
         .args(["--duration", "5", "--time-scale", "10"])
-        .args(["--log", log.to_str().unwrap()])
         .output()
         .unwrap();
     let stdout = success_stdout(&out);
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     assert_eq!(rows.len(), 51, "{stdout}");
     for r in &rows {
         if r.io_error {
@@ -161,7 +158,7 @@ fn run_and_device_check_through_an_f32_profile() {
     assert!(stdout.contains("final safe command: written"), "{stdout}");
 
     // A bad profile: one line naming file, line and key; exit 2.
-    let bad = dir.path().join("bad.toml");
+    let bad = b.path("bad.toml");
     std::fs::write(
         &bad,
         f32_profile(server.addr).replace("type = \"f32\"", "type = \"f64\""),
@@ -174,9 +171,9 @@ fn run_and_device_check_through_an_f32_profile() {
             "--device",
             bad.to_str().unwrap(),
             "--inverse",
-            inv.to_str().unwrap(),
+            b.inv.to_str().unwrap(),
             "--pid",
-            pid.to_str().unwrap(),
+            b.pid.to_str().unwrap(),
         ],
     ] {
         let out = ehvs().args(&args).output().unwrap();
@@ -193,14 +190,13 @@ fn run_and_device_check_through_an_f32_profile() {
 #[test]
 fn timing_that_disagrees_with_the_device_is_an_error() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 3);
     for (flags, needle) in [
         (["--time-scale", "5", "--ts", "0.1"], "step period"),
         (["--time-scale", "1", "--ts", "0.01"], "sample time"),
     ] {
-        let out = ehvs_run(server.addr, &inv, &pid)
+        let out = ehvs_run(server.addr, &b.inv, &b.pid)
             .args(flags)
             .args(["--duration", "2"])
             .output()
@@ -222,24 +218,14 @@ fn timing_that_disagrees_with_the_device_is_an_error() {
 #[test]
 fn sigint_is_130_after_the_safe_command() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 1);
-    let mut run = Guard(Some(
-        ehvs_run(server.addr, &inv, &pid)
-            .args(["--time-scale", "10", "--safe-v", "0.5"])
-            .args(["--log", log.to_str().unwrap()])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
-    assert!(
-        wait_rows(&log, 30, Duration::from_secs(20)),
-        "run did not start"
+    let mut run = b.spawn_until(
+        b.run(server.addr)
+            .args(["--time-scale", "10", "--safe-v", "0.5"]),
+        30,
     );
-    signal(run.0.as_ref().unwrap().id(), "-INT");
+    signal(run.id(), "-INT");
     let out = run.wait_output(Duration::from_secs(20));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -248,18 +234,17 @@ fn sigint_is_130_after_the_safe_command() {
     assert!(stdout.contains("final safe command: written"), "{stdout}");
     assert!(stderr.contains("stopped by SIGINT"), "{stderr}");
     let cycles = number_after(&stdout, "ehvs run:") as usize;
-    assert_eq!(read_log(&log).len(), cycles, "every cycle run is logged");
+    assert_eq!(read_log(&b.log).len(), cycles, "every cycle run is logged");
 }
 
 #[test]
 fn over_max_faults_is_3_and_every_fault_row_is_safe() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 2);
     // The native map, but flows beyond ±100 counts (±0.122 L/min) are
     // refused: the loop faults (with the link up) once the flow rises.
-    let profile = dir.path().join("narrow.toml");
+    let profile = b.path("narrow.toml");
     native_profile_at(
         &profile,
         server.addr,
@@ -268,10 +253,9 @@ fn over_max_faults_is_3_and_every_fault_row_is_safe() {
             "lpm = [-40.0, 40.0]\nvalid_raw = [-100, 100]",
         )],
     );
-    let log = dir.path().join("run.csv");
-    let out = ehvs_run_device(&profile, &inv, &pid)
+    let out = b
+        .run_device(&profile)
         .args(["--time-scale", "10", "--safe-v", "0.5", "--max-faults", "3"])
-        .args(["--log", log.to_str().unwrap()])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -283,7 +267,7 @@ fn over_max_faults_is_3_and_every_fault_row_is_safe() {
         "{stdout}"
     );
     assert!(stdout.contains("final safe command: written"), "{stdout}");
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     let faults: Vec<_> = rows.iter().filter(|r| r.io_error).collect();
     // Stopped after the cycle of the fourth fault.
     assert_eq!(faults.len(), 4, "{stdout}");
@@ -293,21 +277,9 @@ fn over_max_faults_is_3_and_every_fault_row_is_safe() {
 
     // An experiment is strict by default: the first fault stops it, exit 3,
     // no output file.
-    let sig = dir.path().join("tri.csv");
-    let o = ehvs()
-        .args([
-            "signal",
-            "triangle",
-            "--freq-hz",
-            "0.05",
-            "--duration-s",
-            "30",
-        ])
-        .args(["--out", sig.to_str().unwrap()])
-        .output()
-        .unwrap();
-    success_stdout(&o);
-    let meas = dir.path().join("meas.csv");
+    let sig = b.path("tri.csv");
+    triangle(&sig, "0.05", "30");
+    let meas = b.path("meas.csv");
     let o = ehvs()
         .args(["experiment", "--signal", sig.to_str().unwrap()])
         .args(["--out", meas.to_str().unwrap(), "--time-scale", "10"])
@@ -326,22 +298,20 @@ fn over_max_faults_is_3_and_every_fault_row_is_safe() {
 #[test]
 fn a_safe_command_that_fails_at_exit_is_2_even_with_stdout_closed() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 4);
     // 10 s at time scale 10: 101 cycles; stdout is a pipe nobody reads.
-    let mut child = ehvs_run(server.addr, &inv, &pid)
-        .args(["--duration", "10", "--time-scale", "10", "--safe-v", "0.5"])
-        .args(["--log", log.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let mut run = Guard(Some(child));
+    let mut run = Guard::spawn(b.run(server.addr).args([
+        "--duration",
+        "10",
+        "--time-scale",
+        "10",
+        "--safe-v",
+        "0.5",
+    ]));
+    drop(run.0.as_mut().unwrap().stdout.take());
     assert!(
-        wait_rows(&log, 30, Duration::from_secs(20)),
+        runtime_support::wait_rows(&b.log, 30, Duration::from_secs(20)),
         "run did not start"
     );
     // The rig goes away for good: the rest of the run faults, and so does
@@ -351,7 +321,7 @@ fn a_safe_command_that_fails_at_exit_is_2_even_with_stdout_closed() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("could not be written at exit"), "{stderr}");
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     assert_eq!(rows.len(), 101, "every cycle logged");
     assert!(
         rows.iter()
@@ -364,24 +334,19 @@ fn a_safe_command_that_fails_at_exit_is_2_even_with_stdout_closed() {
 #[test]
 fn a_closed_stdout_does_not_stop_a_good_run() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 4);
-    let mut child = ehvs_run(server.addr, &inv, &pid)
-        .args(["--duration", "3", "--time-scale", "10"])
-        .args(["--log", log.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = Guard(Some(child)).wait_output(Duration::from_secs(60));
+    let mut run = Guard::spawn(
+        b.run(server.addr)
+            .args(["--duration", "3", "--time-scale", "10"]),
+    );
+    drop(run.0.as_mut().unwrap().stdout.take());
+    let out = run.wait_output(Duration::from_secs(60));
     let stderr = String::from_utf8_lossy(&out.stderr);
     // Status 0 means the final safe command was written and confirmed
     // (else 2, as above).
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert_eq!(read_log(&log).len(), 31);
+    assert_eq!(read_log(&b.log).len(), 31);
     // The writer left after its safe write: the server ended the session.
     assert!(
         server.wait_event("ended after", Duration::from_secs(5)),
@@ -393,23 +358,9 @@ fn a_closed_stdout_does_not_stop_a_good_run() {
 #[test]
 fn the_watchdog_acts_when_the_client_hangs_or_is_killed() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let server = Server::start_with("127.0.0.1:0", 10.0, 5, &["--watchdog-ms", "150"]);
-    let mut run = Guard(Some(
-        ehvs_run(server.addr, &inv, &pid)
-            .args(["--time-scale", "10"])
-            .args(["--log", log.to_str().unwrap()])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
-    assert!(
-        wait_rows(&log, 60, Duration::from_secs(20)),
-        "run did not start"
-    );
+    let mut run = b.spawn_until(b.run(server.addr).args(["--time-scale", "10"]), 60);
     let rt = runtime();
     let mut watcher = client(&rt, server.addr);
     let held = |ctx: &mut Context| {
@@ -421,7 +372,7 @@ fn the_watchdog_acts_when_the_client_hangs_or_is_killed() {
     };
     // The client hangs with its connection open (SIGSTOP): no write for
     // 150 ms trips the watchdog: status bit 4, the rig holds 0 counts.
-    let child = run.0.as_ref().unwrap().id();
+    let child = run.id();
     signal(child, "-STOP");
     assert!(
         server.wait_event(
@@ -455,22 +406,12 @@ fn the_watchdog_acts_when_the_client_hangs_or_is_killed() {
 #[test]
 fn a_second_writer_is_refused_during_a_run() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 6);
-    let mut run = Guard(Some(
-        ehvs_run(server.addr, &inv, &pid)
-            .args(["--duration", "8", "--time-scale", "10"])
-            .args(["--log", log.to_str().unwrap()])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
-    assert!(
-        wait_rows(&log, 20, Duration::from_secs(20)),
-        "run did not start"
+    let mut run = b.spawn_until(
+        b.run(server.addr)
+            .args(["--duration", "8", "--time-scale", "10"]),
+        20,
     );
     let rt = runtime();
     let mut rogue = client(&rt, server.addr);
@@ -487,7 +428,7 @@ fn a_second_writer_is_refused_during_a_run() {
     assert_eq!(refused, 30, "{}", server.events());
     // The rogue writes never reached the valve: no +10 V in the log, and
     // every confirmed command is the logged one.
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     assert_eq!(rows.len(), 81, "{stdout}");
     for r in rows.iter().filter(|r| !r.io_error) {
         assert!(r.v.abs() < 9.9, "{r:?}");
@@ -508,10 +449,8 @@ fn a_second_writer_is_refused_during_a_run() {
 #[test]
 fn commands_are_limited_to_the_profiles_range() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
-    let profile = dir.path().join("narrow.toml");
+    let b = Bench::new();
+    let profile = b.path("narrow.toml");
     let out = until_clean(
         "limited",
         || {
@@ -522,10 +461,9 @@ fn commands_are_limited_to_the_profiles_range() {
                 &[("min_v = -10.0\nmax_v = 10.0", "min_v = -2.0\nmax_v = 5.0")],
             );
             // Up to 30 L/min and back in 20 s.
-            ehvs_run_device(&profile, &inv, &pid)
+            b.run_device(&profile)
                 .args(["--reference", "triangle:0.05:30", "--duration", "20"])
                 .args(["--time-scale", "10", "--force"])
-                .args(["--log", log.to_str().unwrap()])
                 .output()
                 .unwrap()
         },
@@ -536,7 +474,7 @@ fn commands_are_limited_to_the_profiles_range() {
         },
     );
     let stdout = success_stdout(&out);
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     assert_eq!(rows.len(), 201, "{stdout}");
     assert!(rows.iter().all(|r| !r.io_error && !r.safe), "{stdout}");
     let lsb = 10.0 / 32767.0;

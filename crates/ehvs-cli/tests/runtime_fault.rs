@@ -10,12 +10,10 @@
 
 mod runtime_support;
 
-use std::process::Stdio;
 use std::time::Duration;
 
 use runtime_support::{
-    Guard, Row, Server, controller_files, ehvs_run, number_after, read_log, serial, success_stdout,
-    wait_rows,
+    Bench, Row, Server, number_after, read_log, serial, signal, success_stdout, wait_rows,
 };
 
 const SAFE_V: f64 = 0.5;
@@ -23,41 +21,26 @@ const SAFE_V: f64 = 0.5;
 #[test]
 fn server_killed_mid_run_then_back() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
+    let log = &b.log;
     let server = Server::start("127.0.0.1:0", 10.0, 3);
     let addr = server.addr;
     // 40 s at time scale 10: 401 cycles of 10 ms.
-    let mut run = Guard(Some(
-        ehvs_run(addr, &inv, &pid)
+    let mut run = b.spawn_until(
+        b.run(addr)
             .args(["--reference", "triangle:0.02:9.6", "--duration", "40"])
-            .args([
-                "--time-scale",
-                "10",
-                "--safe-v",
-                "0.5",
-                "--log",
-                log.to_str().unwrap(),
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
-    assert!(
-        wait_rows(&log, 80, Duration::from_secs(20)),
-        "run did not start"
+            .args(["--time-scale", "10", "--safe-v", "0.5"]),
+        80,
     );
     server.kill();
-    let at_kill = runtime_support::rows_so_far(&log);
+    let at_kill = runtime_support::rows_so_far(log);
     // Down for at least 30 cycles, then back on the same port.
-    assert!(wait_rows(&log, at_kill + 30, Duration::from_secs(20)));
+    assert!(wait_rows(log, at_kill + 30, Duration::from_secs(20)));
     let _back = Server::start(&addr.to_string(), 10.0, 3);
     let out = run.wait_output(Duration::from_secs(60));
     let stdout = success_stdout(&out);
 
-    let rows = read_log(&log);
+    let rows = read_log(log);
     assert_eq!(rows.len(), 401, "no row lost\n{stdout}");
     for (k, r) in rows.iter().enumerate() {
         assert_eq!(r.t.to_bits(), (k as f64 * 0.1).to_bits(), "row {k}");
@@ -104,36 +87,15 @@ fn server_killed_mid_run_then_back() {
 #[test]
 fn sigterm_writes_the_safe_command_and_keeps_every_row() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let server = Server::start("127.0.0.1:0", 10.0, 1);
     // 100 s at time scale 10 would take 10 s; it is stopped long before.
-    let mut run = Guard(Some(
-        ehvs_run(server.addr, &inv, &pid)
-            .args([
-                "--time-scale",
-                "10",
-                "--safe-v",
-                "0.5",
-                "--log",
-                log.to_str().unwrap(),
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
-    assert!(
-        wait_rows(&log, 60, Duration::from_secs(20)),
-        "run did not start"
+    let mut run = b.spawn_until(
+        b.run(server.addr)
+            .args(["--time-scale", "10", "--safe-v", "0.5"]),
+        60,
     );
-    let pid_text = run.0.as_ref().unwrap().id().to_string();
-    let kill = std::process::Command::new("kill")
-        .args(["-TERM", &pid_text])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    signal(run.id(), "-TERM");
     let out = run.wait_output(Duration::from_secs(20));
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -141,7 +103,7 @@ fn sigterm_writes_the_safe_command_and_keeps_every_row() {
     assert_eq!(out.status.code(), Some(143), "{stdout}{stderr}");
     assert!(stdout.contains("stopped by SIGTERM"), "{stdout}");
     assert!(stderr.contains("stopped by SIGTERM"), "{stderr}");
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     let cycles = number_after(&stdout, "ehvs run:") as usize;
     assert_eq!(rows.len(), cycles, "every cycle run is logged");
     assert!(rows.len() >= 60 && rows.len() < 1001);

@@ -17,7 +17,7 @@
 mod runtime_support;
 
 use runtime_support::{
-    Server, controller_files, ehvs, ehvs_run, number_after, read_log, serial, success_stdout,
+    Bench, Server, ehvs, number_after, read_log, serial, success_stdout, texts, until_clean,
 };
 
 const SEED: u64 = 7;
@@ -42,45 +42,34 @@ fn rms_max(rows: &[(f64, f64)]) -> (f64, f64) {
 #[test]
 fn hardware_in_the_loop_matches_the_simulation() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
-    let sim_csv = dir.path().join("sim.csv");
+    let b = Bench::new();
+    let (inv, pid, log) = (&b.inv, &b.pid, &b.log);
+    let sim_csv = b.path("sim.csv");
 
-    // One hardware-in-the-loop run against a fresh server: its stdout.
-    let hil = || {
-        let server = Server::start("127.0.0.1:0", 10.0, SEED);
-        let addr = server.addr.to_string();
-        let out = ehvs_run(addr, &inv, &pid)
-            .args(SCENARIO)
-            .args([
-                "--time-scale",
-                "10",
-                "--force",
-                "--log",
-                log.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        success_stdout(&out)
-    };
     // A run with an I/O fault (a scheduler stall of both processes past the
     // 4 ms timeout, seen about once in six runs of the whole suite on the
     // loaded 2-core CI machine) puts the safe command on the valve and so
     // cannot equal the simulation; the fault handling itself is
-    // runtime_fault's test. Such a run is repeated, up to two more times,
-    // and the last must be clean.
-    let mut stdout = hil();
-    for attempt in 2..=3 {
-        if !read_log(&log).iter().any(|r| r.io_error || r.safe) {
-            break;
-        }
-        eprintln!(
-            "run {} had an I/O fault, running it again ({attempt} of 3):\n{stdout}",
-            attempt - 1
-        );
-        stdout = hil();
-    }
+    // runtime_fault's test. Such a run (or one that failed) is repeated, up
+    // to two more times, each against a fresh server, and the last must be
+    // clean.
+    let out = until_clean(
+        "hardware in the loop",
+        || {
+            let server = Server::start("127.0.0.1:0", 10.0, SEED);
+            b.run(server.addr)
+                .args(SCENARIO)
+                .args(["--time-scale", "10", "--force"])
+                .output()
+                .unwrap()
+        },
+        |o| match texts(o) {
+            (s, e) if !o.status.success() => Err(format!("failed: {s}{e}")),
+            (s, _) if !s.contains("io errors: 0 cycles") => Err(format!("had an I/O fault:\n{s}")),
+            _ => Ok(()),
+        },
+    );
+    let stdout = success_stdout(&out);
 
     let sim = ehvs()
         .args(["simulate", "--structure", "parallel"])
@@ -102,7 +91,7 @@ fn hardware_in_the_loop_matches_the_simulation() {
     success_stdout(&sim);
 
     // Every cycle logged, none faulted.
-    let rows = read_log(&log);
+    let rows = read_log(log);
     assert_eq!(rows.len(), 501, "{stdout}");
     assert!(rows.iter().all(|r| !r.io_error && !r.safe), "{stdout}");
     // At most 1 % of the deadlines missed at 100 Hz-equivalent. Under
@@ -180,9 +169,8 @@ fn assert_bad<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S], needle: &
 #[test]
 fn bad_flags_and_no_rig_are_one_line_errors() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let (inv, pid) = (inv.to_str().unwrap(), pid.to_str().unwrap());
+    let b = Bench::new();
+    let (inv, pid) = (b.inv.to_str().unwrap(), b.pid.to_str().unwrap());
     // A port nobody listens on.
     let closed = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()

@@ -29,8 +29,8 @@ use std::path::Path;
 
 use ehvs::data::csv::read_table;
 use runtime_support::{
-    I16_COUNTS, Item, OFFSET_COUNTS, Server, Spec, controller_files, ehvs, ehvs_run_device,
-    number_after, profile_text, read_log, serial, success_stdout, texts, until_clean,
+    Bench, I16_COUNTS, Item, OFFSET_COUNTS, Server, Spec, ehvs, number_after, profile_text,
+    read_log, serial, success_stdout, texts, until_clean,
 };
 
 const SEED: u64 = 11;
@@ -195,9 +195,9 @@ fn rms_max(pairs: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
 #[test]
 fn run_and_experiment_through_every_type_word_order_and_table() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let p = |name: &str| dir.path().join(name);
-    let (inv, pid) = controller_files(dir.path());
+    let b = Bench::new();
+    let p = |name: &str| b.path(name);
+    let (inv, pid, dir) = (&b.inv, &b.pid, &b.dir);
     let ok = |args: &[&str]| success_stdout(&ehvs().args(args).output().unwrap());
 
     // The references, on the virtual rig with the server's seed.
@@ -306,15 +306,14 @@ fn run_and_experiment_through_every_type_word_order_and_table() {
 
         // The controller: no limit on faults, so a faulted run exits 0 and
         // says so; such a run, or one that slipped, is repeated.
-        let log = p("run.csv");
+        let log = &b.log;
         let run = until_clean(
             name,
             || {
                 let (_server, device) = serve(dir.path(), &spec);
-                ehvs_run_device(&device, &inv, &pid)
+                b.run_device(&device)
                     .args(SCENARIO)
                     .args(["--time-scale", "10", "--force"])
-                    .args(["--log", log.to_str().unwrap()])
                     .output()
                     .unwrap()
             },
@@ -332,7 +331,7 @@ fn run_and_experiment_through_every_type_word_order_and_table() {
             },
         );
         let stdout = success_stdout(&run);
-        let rows = read_log(&log);
+        let rows = read_log(log);
         assert_eq!(rows.len(), 201, "{name}: {stdout}");
         assert!(
             rows.iter().all(|r| !r.io_error && !r.safe && r.y.is_some()),

@@ -21,7 +21,7 @@ use ehvs::rig::{RigConfig, VirtualRig};
 use ehvs_runtime::profile::DeviceProfile;
 use ehvs_runtime::server::{RigServer, SerialLine, ServerConfig};
 use runtime_support::{
-    Server, controller_files, ehvs, ehvs_run_device, read_log, serial, success_stdout, texts,
+    Bench, Server, ehvs, read_log, serial, success_stdout, texts, triangle, until_clean,
 };
 use serialport::SerialPort as _;
 
@@ -97,20 +97,16 @@ fn rig_on_pty(dir: &std::path::Path) -> (RigServer, serialport::TTYPort, std::pa
 #[test]
 fn run_and_experiment_over_rtu_on_a_pty_pair() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
-    let (srv, _slave, file) = rig_on_pty(dir.path());
+    let b = Bench::new();
+    let (srv, _slave, file) = rig_on_pty(b.dir.path());
     // 10 s of rig time: 101 cycles.
-    let out = ehvs_run_device(&file, &inv, &pid)
+    let out = b
+        .run_device(&file)
         .args(["--duration", "10", "--time-scale", "5"])
-        .args(["--log", log.to_str().unwrap()])
         .output()
         .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
-    let rows = read_log(&log);
+    let stdout = success_stdout(&out);
+    let rows = read_log(&b.log);
     assert_eq!(rows.len(), 101, "{stdout}");
     // A loaded machine may stall a cycle past its 8 ms timeout: such a row
     // is flagged and safe; there are few.
@@ -130,44 +126,37 @@ fn run_and_experiment_over_rtu_on_a_pty_pair() {
 
     // The experiment: a 10 s triangle, strict about faults (a stalled
     // cycle is repeated, up to three runs) but not about slips here.
-    let sig = dir.path().join("tri.csv");
-    let o = ehvs()
-        .args([
-            "signal",
-            "triangle",
-            "--freq-hz",
-            "0.1",
-            "--duration-s",
-            "10",
-        ])
-        .args(["--out", sig.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success());
-    let meas = dir.path().join("meas.csv");
-    let mut last = String::new();
-    for _ in 0..3 {
-        let (srv, _slave, file) = rig_on_pty(dir.path());
-        let o = ehvs()
-            .args(["experiment", "--signal", sig.to_str().unwrap()])
-            .args(["--out", meas.to_str().unwrap(), "--time-scale", "5"])
-            .args(["--max-slips", "1000", "--device", file.to_str().unwrap()])
-            .output()
-            .unwrap();
-        srv.shutdown();
-        last = format!(
-            "{}{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
-        if o.status.success() {
-            break;
-        }
-        assert_eq!(o.status.code(), Some(3), "{last}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    assert!(meas.exists(), "three runs faulted: {last}");
-    assert!(last.contains("open-loop experiment on"), "{last}");
+    let sig = b.path("tri.csv");
+    triangle(&sig, "0.1", "10");
+    let meas = b.path("meas.csv");
+    let o = until_clean(
+        "experiment over RTU",
+        || {
+            let (srv, _slave, file) = rig_on_pty(b.dir.path());
+            let o = ehvs()
+                .args(["experiment", "--signal", sig.to_str().unwrap()])
+                .args(["--out", meas.to_str().unwrap(), "--time-scale", "5"])
+                .args(["--max-slips", "1000", "--device", file.to_str().unwrap()])
+                .output()
+                .unwrap();
+            srv.shutdown();
+            std::thread::sleep(Duration::from_millis(100));
+            o
+        },
+        // A fault (status 3) is repeated; anything else is judged below.
+        |o| match texts(o) {
+            (s, e) if o.status.code() == Some(3) => Err(format!("faulted: {s}{e}")),
+            _ => Ok(()),
+        },
+    );
+    let (stdout, stderr) = texts(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "three runs faulted: {stdout}{stderr}"
+    );
+    assert!(meas.exists());
+    assert!(stdout.contains("open-loop experiment on"), "{stdout}");
     let text = std::fs::read_to_string(&meas).unwrap();
     assert_eq!(
         text.lines().count(),
@@ -238,13 +227,11 @@ const BINARY_TIME_SCALE: &str = "2";
 #[test]
 fn run_against_rig_server_serving_rtu() {
     let _serial = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let (inv, pid) = controller_files(dir.path());
-    let log = dir.path().join("run.csv");
+    let b = Bench::new();
     let cable = NullModem::new();
-    let server_file = dir.path().join("rtu-server.toml");
+    let server_file = b.path("rtu-server.toml");
     std::fs::write(&server_file, profile_with_timeout(&cable.paths[0], 20)).unwrap();
-    let client_file = dir.path().join("rtu.toml");
+    let client_file = b.path("rtu.toml");
     std::fs::write(&client_file, profile_with_timeout(&cable.paths[1], 20)).unwrap();
 
     // An RTU profile is served on its serial line: --listen is refused.
@@ -263,13 +250,13 @@ fn run_against_rig_server_serving_rtu() {
 
     let server = Server::start_rtu(&server_file, &cable.paths[0], 2.0, 3);
     // 10 s of rig time: 101 cycles, 5 s of wall time.
-    let out = ehvs_run_device(&client_file, &inv, &pid)
+    let out = b
+        .run_device(&client_file)
         .args(["--duration", "10", "--time-scale", BINARY_TIME_SCALE])
-        .args(["--log", log.to_str().unwrap()])
         .output()
         .unwrap();
     let stdout = success_stdout(&out);
-    let rows = read_log(&log);
+    let rows = read_log(&b.log);
     assert_eq!(rows.len(), 101, "{stdout}");
     // A stalled cycle of a loaded machine is flagged and safe; there are few.
     let faults = rows.iter().filter(|r| r.io_error).count();

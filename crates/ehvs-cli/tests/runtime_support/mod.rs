@@ -173,6 +173,21 @@ impl Drop for Server {
 pub struct Guard(pub Option<Child>);
 
 impl Guard {
+    /// Spawns `cmd` with stdout and stderr piped.
+    pub fn spawn(cmd: &mut Command) -> Self {
+        Self(Some(
+            cmd.stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("spawn ehvs"),
+        ))
+    }
+
+    /// Its process id.
+    pub fn id(&self) -> u32 {
+        self.0.as_ref().unwrap().id()
+    }
+
     /// Waits for the child to exit, at most `limit`; kills it past that.
     pub fn wait_output(&mut self, limit: Duration) -> Output {
         let mut child = self.0.take().unwrap();
@@ -195,6 +210,72 @@ impl Drop for Guard {
             let _ = c.wait();
         }
     }
+}
+
+/// A test's files: a temporary directory with the controller files of
+/// [`controller_files`] and the path of the run log (`run.csv`, not yet
+/// written).
+pub struct Bench {
+    /// The directory, removed on drop.
+    pub dir: tempfile::TempDir,
+    /// inverse.toml.
+    pub inv: PathBuf,
+    /// pid.toml.
+    pub pid: PathBuf,
+    /// run.csv.
+    pub log: PathBuf,
+}
+
+impl Bench {
+    /// A fresh directory with the controller files.
+    pub fn new() -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let (inv, pid) = controller_files(dir.path());
+        let log = dir.path().join("run.csv");
+        Self { dir, inv, pid, log }
+    }
+
+    /// `name` in its directory.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// `ehvs run --modbus ADDR --inverse INV --pid PID --log LOG`.
+    pub fn run(&self, addr: impl std::fmt::Display) -> Command {
+        let mut c = ehvs_run(addr, &self.inv, &self.pid);
+        c.arg("--log").arg(&self.log);
+        c
+    }
+
+    /// `ehvs run --device PROFILE --inverse INV --pid PID --log LOG`.
+    pub fn run_device(&self, profile: &Path) -> Command {
+        let mut c = ehvs_run_device(profile, &self.inv, &self.pid);
+        c.arg("--log").arg(&self.log);
+        c
+    }
+
+    /// Spawns `cmd` ([`Guard::spawn`]) and waits until the log has `rows`
+    /// rows, at most 20 s ("run did not start" otherwise).
+    pub fn spawn_until(&self, cmd: &mut Command, rows: usize) -> Guard {
+        let run = Guard::spawn(cmd);
+        assert!(
+            wait_rows(&self.log, rows, Duration::from_secs(20)),
+            "run did not start"
+        );
+        run
+    }
+}
+
+/// `ehvs signal triangle --freq-hz FREQ --duration S --out PATH` (0 to
+/// 7.5 V and back, T_s 0.1 s), asserting success.
+pub fn triangle(path: &Path, freq_hz: &str, duration_s: &str) {
+    let o = ehvs()
+        .args(["signal", "triangle", "--freq-hz", freq_hz])
+        .args(["--duration", duration_s, "--out"])
+        .arg(path)
+        .output()
+        .unwrap();
+    success_stdout(&o);
 }
 
 /// Writes the built-in rig's inverse model and the paper's PID gains
