@@ -69,8 +69,50 @@ impl Server {
 
     /// As [`start`](Self::start), with more flags (`--profile`, …).
     pub fn start_with(listen: &str, time_scale: f64, seed: u64, extra: &[&str]) -> Self {
+        let (mut child, line, events) = Self::spawn(&["--listen", listen], time_scale, seed, extra);
+        let addr = line
+            .strip_prefix("ehvs rig-server: listening on ")
+            .unwrap_or_else(|| {
+                let _ = child.kill();
+                panic!("unexpected first line {line:?}")
+            })
+            .parse()
+            .unwrap();
+        Self {
+            child,
+            addr,
+            events,
+        }
+    }
+
+    /// `ehvs rig-server --profile PROFILE` of an RTU profile (served on its
+    /// serial line); waits for its first line, which must name `serial`.
+    /// Its `addr` is 0.0.0.0:0.
+    pub fn start_rtu(profile: &Path, serial: &str, time_scale: f64, seed: u64) -> Self {
+        let profile = profile.to_str().unwrap();
+        let (mut child, line, events) = Self::spawn(&["--profile", profile], time_scale, seed, &[]);
+        if !line.starts_with(&format!("ehvs rig-server: serving Modbus RTU on {serial} ")) {
+            let _ = child.kill();
+            panic!("unexpected first line {line:?}");
+        }
+        Self {
+            child,
+            addr: SocketAddr::from(([0, 0, 0, 0], 0)),
+            events,
+        }
+    }
+
+    /// Spawns `ehvs rig-server ARGS --time-scale … --seed … EXTRA`, collects
+    /// its stderr, and returns it with its first line of stdout (trimmed).
+    fn spawn(
+        args: &[&str],
+        time_scale: f64,
+        seed: u64,
+        extra: &[&str],
+    ) -> (Child, String, std::sync::Arc<std::sync::Mutex<String>>) {
         let mut child = ehvs()
-            .args(["rig-server", "--listen", listen])
+            .arg("rig-server")
+            .args(args)
             .args(["--time-scale", &time_scale.to_string()])
             .args(["--seed", &seed.to_string()])
             .args(extra)
@@ -93,20 +135,7 @@ impl Server {
         reader.read_line(&mut line).expect("rig-server output");
         // Keep draining its output so that it never writes into a closed pipe.
         std::thread::spawn(move || std::io::copy(&mut reader, &mut std::io::sink()));
-        let addr = line
-            .trim()
-            .strip_prefix("ehvs rig-server: listening on ")
-            .unwrap_or_else(|| {
-                let _ = child.kill();
-                panic!("unexpected first line {line:?}")
-            })
-            .parse()
-            .unwrap();
-        Self {
-            child,
-            addr,
-            events,
-        }
+        (child, line.trim().to_owned(), events)
     }
 
     /// Its stderr so far.
@@ -144,6 +173,21 @@ impl Drop for Server {
 pub struct Guard(pub Option<Child>);
 
 impl Guard {
+    /// Spawns `cmd` with stdout and stderr piped.
+    pub fn spawn(cmd: &mut Command) -> Self {
+        Self(Some(
+            cmd.stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("spawn ehvs"),
+        ))
+    }
+
+    /// Its process id.
+    pub fn id(&self) -> u32 {
+        self.0.as_ref().unwrap().id()
+    }
+
     /// Waits for the child to exit, at most `limit`; kills it past that.
     pub fn wait_output(&mut self, limit: Duration) -> Output {
         let mut child = self.0.take().unwrap();
@@ -166,6 +210,72 @@ impl Drop for Guard {
             let _ = c.wait();
         }
     }
+}
+
+/// A test's files: a temporary directory with the controller files of
+/// [`controller_files`] and the path of the run log (`run.csv`, not yet
+/// written).
+pub struct Bench {
+    /// The directory, removed on drop.
+    pub dir: tempfile::TempDir,
+    /// inverse.toml.
+    pub inv: PathBuf,
+    /// pid.toml.
+    pub pid: PathBuf,
+    /// run.csv.
+    pub log: PathBuf,
+}
+
+impl Bench {
+    /// A fresh directory with the controller files.
+    pub fn new() -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let (inv, pid) = controller_files(dir.path());
+        let log = dir.path().join("run.csv");
+        Self { dir, inv, pid, log }
+    }
+
+    /// `name` in its directory.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// `ehvs run --modbus ADDR --inverse INV --pid PID --log LOG`.
+    pub fn run(&self, addr: impl std::fmt::Display) -> Command {
+        let mut c = ehvs_run(addr, &self.inv, &self.pid);
+        c.arg("--log").arg(&self.log);
+        c
+    }
+
+    /// `ehvs run --device PROFILE --inverse INV --pid PID --log LOG`.
+    pub fn run_device(&self, profile: &Path) -> Command {
+        let mut c = ehvs_run_device(profile, &self.inv, &self.pid);
+        c.arg("--log").arg(&self.log);
+        c
+    }
+
+    /// Spawns `cmd` ([`Guard::spawn`]) and waits until the log has `rows`
+    /// rows, at most 20 s ("run did not start" otherwise).
+    pub fn spawn_until(&self, cmd: &mut Command, rows: usize) -> Guard {
+        let run = Guard::spawn(cmd);
+        assert!(
+            wait_rows(&self.log, rows, Duration::from_secs(20)),
+            "run did not start"
+        );
+        run
+    }
+}
+
+/// `ehvs signal triangle --freq-hz FREQ --duration S --out PATH` (0 to
+/// 7.5 V and back, T_s 0.1 s), asserting success.
+pub fn triangle(path: &Path, freq_hz: &str, duration_s: &str) {
+    let o = ehvs()
+        .args(["signal", "triangle", "--freq-hz", freq_hz])
+        .args(["--duration", duration_s, "--out"])
+        .arg(path)
+        .output()
+        .unwrap();
+    success_stdout(&o);
 }
 
 /// Writes the built-in rig's inverse model and the paper's PID gains
@@ -299,4 +409,89 @@ pub fn number_after(text: &str, key: &str) -> f64 {
         .unwrap()
         .parse()
         .unwrap()
+}
+
+/// Runs `attempt` until `clean` accepts its outcome, at most three times,
+/// and returns the last outcome. `clean` says why an outcome is to be
+/// repeated (a fault or a slip of a loaded machine); it must not assert:
+/// the caller checks the returned outcome, after the retry decision.
+pub fn until_clean<T>(
+    what: &str,
+    mut attempt: impl FnMut() -> T,
+    clean: impl Fn(&T) -> Result<(), String>,
+) -> T {
+    let mut out = attempt();
+    for k in 2..=3 {
+        match clean(&out) {
+            Ok(()) => break,
+            Err(why) => {
+                eprintln!("{what}: run {} {why}; again ({k} of 3)", k - 1);
+                out = attempt();
+            }
+        }
+    }
+    out
+}
+
+/// A finished process's stdout and stderr, as text.
+pub fn texts(out: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// One register item of a test profile: type, word order, two raw points.
+#[derive(Debug, Clone, Copy)]
+pub struct Item {
+    /// `i16` … `f32`.
+    pub ty: &'static str,
+    /// `high-first` or `low-first`.
+    pub order: &'static str,
+    /// Two raw points.
+    pub raw: [f64; 2],
+}
+
+/// A test profile as in crates/ehvs-runtime/tests/common: the command in
+/// holding register 0 over [-10, 10] V, the flow at register 10 of
+/// `flow_table` over [-40, 40] L/min, the unit id, extra sections as
+/// written.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// The command.
+    pub command: Item,
+    /// The flow.
+    pub flow: Item,
+    /// `input` or `holding`.
+    pub flow_table: &'static str,
+    /// Unit id.
+    pub unit_id: u8,
+    /// More TOML.
+    pub extra: String,
+}
+
+/// Raw points that carry the native map's counts: the same information.
+pub const I16_COUNTS: [f64; 2] = [-32767.0, 32767.0];
+/// Offset binary: counts + 32767.
+pub const OFFSET_COUNTS: [f64; 2] = [0.0, 65534.0];
+
+/// The TOML text of `spec` over TCP at `address`.
+pub fn profile_text(address: &str, spec: &Spec) -> String {
+    format!(
+        "[device]\nprotocol = \"tcp\"\naddress = \"{address}\"\nunit_id = {}\ntimeout_ms = 50\n\n\
+         [command]\nregister = 0\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nvolts = [-10.0, 10.0]\n\
+         min_v = -10.0\nmax_v = 10.0\nsafe_v = 0.0\n\n\
+         [flow]\ntable = \"{}\"\nregister = 10\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nlpm = [-40.0, 40.0]\n\n{}",
+        spec.unit_id,
+        spec.command.ty,
+        spec.command.order,
+        spec.command.raw[0],
+        spec.command.raw[1],
+        spec.flow_table,
+        spec.flow.ty,
+        spec.flow.order,
+        spec.flow.raw[0],
+        spec.flow.raw[1],
+        spec.extra
+    )
 }
