@@ -222,6 +222,8 @@ fn identify_hysteresis_writes_the_inverse_and_json() {
     }
     assert_eq!(j["seed"], 5);
     assert!(j["mean_abs_err_v"].as_f64().unwrap() < 0.1, "{j}");
+    // No deadband: the auto resolution is the fine default.
+    assert_eq!(j["resolution"], serde_json::json!([0.005, 0.005]), "{j}");
     // The file and the JSON hold the same numbers (compared as floats:
     // serde_json's default parser may be 1 ulp off the shortest text).
     let params = read_inverse_file(&inv).unwrap();
@@ -542,4 +544,80 @@ fn identify_dynamics_order_auto_finds_third_order_with_delay() {
         err.contains("--order auto") && err.contains("2 or more"),
         "{err}"
     );
+}
+
+/// A 5 s PRBS record at 1 kHz (0.1 s bits) of the default rig with its
+/// sensor noise, under its feedforward.
+fn write_prbs_1khz(file: &Path) {
+    let (ts, n, per_bit) = (0.001, 5001, 100);
+    let cfg = RigConfig {
+        ts_s: ts,
+        ..RigConfig::default()
+    };
+    let mut rig = VirtualRig::new(&cfg, 3).unwrap();
+    let mut inv = InversePi::new(default_inverse(), VoltRange::default()).unwrap();
+    let bits = Prbs::section3_identification().samples();
+    let r: Vec<f64> = (0..n).map(|k| bits[(k / per_bit) % bits.len()]).collect();
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * ts).collect();
+    let y: Vec<f64> = r
+        .iter()
+        .map(|&rk| {
+            let y = rig.output().y_meas_lpm;
+            rig.step(inv.step(rk).v);
+            y
+        })
+        .collect();
+    write_csv(file, &[("t", &t), ("r", &r), ("y", &y)]).unwrap();
+}
+
+#[test]
+fn identify_dynamics_searches_on_blocks_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = path(dir.path(), "prbs1k.csv");
+    write_prbs_1khz(&data);
+    let plant = path(dir.path(), "plant.toml");
+    let fit = |blocks: &str| -> Value {
+        let out = ehvs(&[
+            "identify",
+            "dynamics",
+            "--data",
+            s(&data),
+            "--out",
+            s(&plant),
+            "--search-blocks",
+            blocks,
+            "--json",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice::<Value>(&out.stdout).unwrap()["candidates"][0].clone()
+    };
+    let (auto, off) = (fit("auto"), fit("off"));
+    // 5001 samples: m = 20 (250 blocks, and 20 divides the 100-sample
+    // bits); the fitted pole near 21.6 rad/s allows m <= pi/(4 * 21.6 *
+    // 0.001) = 36.
+    assert_eq!(auto["search_block_samples"], 20, "{auto}");
+    assert_eq!(off["search_block_samples"], 1, "{off}");
+    // Both finish on every sample: the same eq. (12) optimum.
+    let (la, lo) = (
+        auto["objective"].as_f64().unwrap(),
+        off["objective"].as_f64().unwrap(),
+    );
+    assert!((la - lo).abs() <= 1e-6 * lo, "{la} vs {lo}");
+
+    let out = ehvs(&[
+        "identify",
+        "dynamics",
+        "--data",
+        s(&data),
+        "--out",
+        s(&plant),
+        "--search-blocks",
+        "0",
+    ]);
+    let err = one_line_error(&out);
+    assert!(err.contains("--search-blocks"), "{err}");
 }

@@ -12,6 +12,12 @@
 //!   particles, at most 200 iterations, polish) on a 25 s PRBS record of
 //!   the paper's P_n (eq. 13) with σ = 0.05 L/min noise, at 10 Hz, 100 Hz
 //!   and 1 kHz (251 to 25 001 samples).
+//! - `dyn_fit_blocks/<rate>Hz_<seconds>s`: the same fit with the swarm on
+//!   block sums (`SearchBlocks::Auto`, `ehvs identify dynamics`'s default):
+//!   25 s at 100 Hz, 1 kHz and 10 kHz, and 100 s at 1 kHz (the growth with
+//!   rate and with record length).
+//! - `hyst_objective/compressed_auto/...`: the compressed objective with the
+//!   CLI's auto resolution for that deadband (`compress::auto_resolution`).
 //!
 //! `cargo bench -p ehvs --bench ident_growth -- --warm-up-time 1 --measurement-time 3`
 #![allow(missing_docs)]
@@ -21,8 +27,8 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use ehvs::core::actuator::VoltRange;
 use ehvs::core::inverse::InversePi;
-use ehvs::ident::DynamicsFit;
-use ehvs::ident::compress::{CompressOptions, compress, estimate_noise_std};
+use ehvs::ident::compress::{CompressOptions, auto_resolution, compress, estimate_noise_std};
+use ehvs::ident::{DynamicsFit, SearchBlocks};
 use ehvs::lti::DiscreteSiso;
 use ehvs::rig::{RigConfig, VirtualRig, default_inverse};
 
@@ -48,8 +54,13 @@ fn triangle(rate_hz: f64, periods: usize) -> (Vec<f64>, Vec<f64>) {
 /// A PRBS of 0.1 s bits (a 16-bit LFSR) between 0.8 and 8.8 L/min, 25 s at
 /// `rate_hz`, through P_n with white noise from a fixed xorshift.
 fn prbs_record(rate_hz: f64) -> (Vec<f64>, Vec<f64>, f64) {
+    prbs_record_of(rate_hz, 25.0)
+}
+
+/// [`prbs_record`] of `seconds`.
+fn prbs_record_of(rate_hz: f64, seconds: f64) -> (Vec<f64>, Vec<f64>, f64) {
     let ts = 1.0 / rate_hz;
-    let n = (25.0 * rate_hz) as usize + 1;
+    let n = (seconds * rate_hz) as usize + 1;
     let per_bit = (0.1 * rate_hz).round() as usize;
     let mut lfsr: u16 = 0xACE1;
     let mut r = Vec::with_capacity(n);
@@ -93,12 +104,19 @@ fn bench(c: &mut Criterion) {
                 black_box(m.sum_abs_error(&y, &v).unwrap())
             })
         });
-        let o = CompressOptions::new()
-            .with_deadband_lpm(10.0 * estimate_noise_std(&y))
-            .unwrap();
+        let delta = 10.0 * estimate_noise_std(&y);
+        let o = CompressOptions::new().with_deadband_lpm(delta).unwrap();
         let cr = compress(&v, &y, &o).unwrap();
         let mut buf = Vec::new();
         g.bench_function(format!("compressed/{tag}_points{}", cr.len()), |b| {
+            b.iter(|| {
+                let m = InversePi::new(black_box(params), range).unwrap();
+                black_box(cr.objective_with(&m, &mut buf).unwrap())
+            })
+        });
+        let (res_lpm, res_v) = auto_resolution(delta, &v, &y);
+        let cr = compress(&v, &y, &o.with_resolution(res_lpm, res_v).unwrap()).unwrap();
+        g.bench_function(format!("compressed_auto/{tag}_points{}", cr.len()), |b| {
             b.iter(|| {
                 let m = InversePi::new(black_box(params), range).unwrap();
                 black_box(cr.objective_with(&m, &mut buf).unwrap())
@@ -113,6 +131,25 @@ fn bench(c: &mut Criterion) {
         let (r, y, ts) = prbs_record(rate);
         let fit = DynamicsFit::new();
         g.bench_function(format!("{rate}Hz_n{}", r.len()), |b| {
+            b.iter(|| black_box(fit.run(&r, &y, ts).unwrap().objective))
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("dyn_fit_blocks");
+    g.sample_size(10);
+    let fit = DynamicsFit::new()
+        .with_search_blocks(SearchBlocks::Auto)
+        .unwrap();
+    for (rate, seconds) in [
+        (100.0, 25.0),
+        (1000.0, 25.0),
+        (10_000.0, 25.0),
+        (1000.0, 100.0),
+    ] {
+        let (r, y, ts) = prbs_record_of(rate, seconds);
+        let m = fit.run(&r, &y, ts).unwrap().search_block_samples;
+        g.bench_function(format!("{rate}Hz_{seconds}s_n{}_m{m}", r.len()), |b| {
             b.iter(|| black_box(fit.run(&r, &y, ts).unwrap().objective))
         });
     }

@@ -105,7 +105,11 @@
 //! one for the monotone fits, one for the bins). [`CompressedRecord::objective`]
 //! is O(P) for P kept points: P ≈ 2·(extrema) + Σ_stretches (flow span /
 //! resolution_lpm + voltage span / resolution_v), independent of the
-//! sampling rate once the rate resolves the resolution.
+//! sampling rate once the rate resolves the resolution. With a deadband,
+//! `ehvs identify hysteresis` pools at [`auto_resolution`] (2σ̂ for
+//! δ = 10σ̂): on one period of the 1 kHz rig triangle 251 points instead of
+//! 10⁵, and the fit's L(ŷ) within 0.24 % of the fit on every sample of the
+//! trend (test `ident_hysteresis_compressed::auto_resolution_fit_reaches_the_full_trend_fit`).
 //!
 //! # For a fit driver
 //! ```
@@ -667,6 +671,38 @@ fn isotonic(y: &[f64]) -> Vec<f64> {
         out.extend(std::iter::repeat_n(m, n));
     }
     out
+}
+
+/// The flow resolution of [`auto_resolution`] per L/min of deadband: with
+/// δ = 10σ̂ it pools at 2σ̂.
+pub const AUTO_RESOLUTION_PER_DEADBAND: f64 = 0.2;
+
+/// Resolutions (flow L/min, voltage V) for a record compressed with
+/// deadband `deadband_lpm` (`ehvs identify hysteresis --resolution-lpm
+/// auto`): with δ = 0 the defaults [`DEFAULT_RESOLUTION_LPM`],
+/// [`DEFAULT_RESOLUTION_V`] (exact memory, fine bins); with δ > 0 the
+/// flow resolution [`AUTO_RESOLUTION_PER_DEADBAND`]·δ (never below the
+/// default) and the voltage resolution that corresponds to it along the
+/// record, times span(v)/span(y). The trend ŷ is only known to about the
+/// noise σ, and bins of a few σ leave the fitted objective within the
+/// fit's own spread: on a 10⁶-sample 1 kHz rig triangle (σ = 0.05 L/min,
+/// δ = 10σ̂) the compressed fit's L(ŷ) was 4387 at 0.05 and at 0.1 L/min,
+/// 4438 at 0.005 and 4468 at 0.2 (bench `ident_growth`, report of issue 15).
+#[must_use]
+pub fn auto_resolution(deadband_lpm: f64, v_v: &[f64], y_lpm: &[f64]) -> (f64, f64) {
+    if deadband_lpm.is_nan() || deadband_lpm <= 0.0 {
+        return (DEFAULT_RESOLUTION_LPM, DEFAULT_RESOLUTION_V);
+    }
+    let flow = (AUTO_RESOLUTION_PER_DEADBAND * deadband_lpm).max(DEFAULT_RESOLUTION_LPM);
+    let (v_lo, v_hi) = crate::signal::min_max(v_v);
+    let (y_lo, y_hi) = crate::signal::min_max(y_lpm);
+    let ratio = (v_hi - v_lo) / (y_hi - y_lo);
+    let volt = if ratio.is_finite() && ratio > 0.0 {
+        (flow * ratio).max(DEFAULT_RESOLUTION_V)
+    } else {
+        DEFAULT_RESOLUTION_V
+    };
+    (flow, volt)
 }
 
 /// A robust estimate of the white-noise σ of `y`: the median absolute

@@ -41,6 +41,46 @@
 //! 25 s at 0.1 s this is α₁ ∈ [0.025, 628], α₂ ∈ [6.3·10⁻⁴, 9.9·10⁴],
 //! which contains X_nomi of eq. (13).
 //!
+//! # Search on block sums (long records)
+//! The continuous-time model does not depend on the logging rate, so the
+//! swarm need not see every sample of a long record.
+//! [`DynamicsFit::with_search_blocks`] (off by default; `ehvs identify
+//! dynamics` turns it on with [`SearchBlocks::Auto`]) lets the swarms search
+//! on the record cut into blocks of m samples, with the objective
+//! L_m = Σ_j |Σ_{k∈j} y(k) − Σ_{k∈j} y_model(k)| (eq. (12) of the block
+//! sums; L_m ≤ L by the triangle inequality).
+//! - **Exact:** the block sums of y_model are those of the full-rate ZOH
+//!   simulation (to rounding): over a block where r is constant the state
+//!   sum is S_m x + G_m r with S_m = Σ_{i<m} Φⁱ, G_m = Σ_{i<m} Γ_i and the
+//!   next block starts at Φᵐ x + Γ_m r (Γ_i the ZOH input map over i
+//!   samples), so such a block costs O(1); any other block is stepped
+//!   sample by sample. The last polish (Nelder–Mead over all four
+//!   parameters, below) runs on every sample, so the returned model is a
+//!   local minimum of eq. (12) on the full record, as without blocks; its
+//!   objective is computed on every sample. Without polish, β is the LAD
+//!   solve on every sample.
+//! - **Approximated:** only where the search looks (the swarms and the
+//!   profile polish run on the blocks). L_m weighs the
+//!   dynamics faster than the block rate less, so the swarm's basin can
+//!   differ from the full search's; bench `ident_growth` and test
+//!   `ident_dynamics_blocks` measure the final parameters against the
+//!   full-rate fit (1 kHz PRBS records, 0.1 s and 1 ms bits: relative
+//!   change ≤ 10⁻³ in every parameter, along the flat valley of the LAD
+//!   objective, and the objective equal within 10⁻⁶, either side).
+//! - **Auto block length:** first m₀ = ⌊K/250⌋ (at least 250 blocks, the
+//!   paper's 10 Hz record has 251 samples); after the swarm the block
+//!   Nyquist rate π/(mT_s) must be 4 times the fastest fitted pole,
+//!   |p|max ≤ π/(4·mT_s) (block means then keep 97.5 % of a sinusoid at
+//!   |p|max), else the search is redone with the m that
+//!   satisfies it (at most 3 passes; m = 1 is the full search). An m that
+//!   divides the greatest common divisor of r's runs of constant value (the
+//!   PRBS clock) is preferred when one is at least m/2, so every block is
+//!   O(1).
+//! - **Cost:** a swarm evaluation is O(K/m + m) for a PRBS record (O(K) for
+//!   an input that changes every sample, but the LAD solve, which needs 7
+//!   passes, still runs on K/m blocks); the last polish is one O(K)
+//!   simulation per evaluation.
+//!
 //! # References
 //! G. H. Golub, V. Pereyra (1973), "The differentiation of pseudo-inverses
 //! and nonlinear least squares problems whose variables separate", *SIAM J.
@@ -95,6 +135,26 @@ impl InitialState {
     }
 }
 
+/// Whether the swarm searches on block sums of a long record (module docs,
+/// "Search on block sums").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SearchBlocks {
+    /// Every sample (the default: the paper's fit).
+    #[default]
+    Off,
+    /// The block length from the record and the fitted poles.
+    Auto,
+    /// Blocks of this many samples (1 is `Off`).
+    Samples(usize),
+}
+
+/// Fewest blocks of the first auto pass (the paper's record has 251 samples).
+pub const AUTO_MIN_BLOCKS: usize = 250;
+/// The auto rule's margin: π/(m·T_s) ≥ this many times the fastest pole.
+pub const AUTO_POLE_MARGIN: f64 = 4.0;
+/// Passes of the auto rule at most.
+const AUTO_MAX_PASSES: usize = 3;
+
 /// Reweightings of the inner least-absolute-deviations solve in the swarm
 /// (the profile to about 10⁻⁵ relative, enough to rank candidates).
 const LAD_SWARM_ITER: usize = 6;
@@ -129,6 +189,7 @@ pub struct DynamicsFit {
     initial_state: InitialState,
     pole_band_rad_s: Option<(f64, f64)>,
     polish: bool,
+    search_blocks: SearchBlocks,
 }
 
 impl Default for DynamicsFit {
@@ -151,6 +212,7 @@ impl DynamicsFit {
             initial_state: InitialState::Auto,
             pole_band_rad_s: None,
             polish: true,
+            search_blocks: SearchBlocks::Off,
         }
     }
 
@@ -273,6 +335,29 @@ impl DynamicsFit {
         self
     }
 
+    /// Sets whether the swarms search on block sums (module docs);
+    /// defaults to [`SearchBlocks::Off`].
+    ///
+    /// # Errors
+    /// [`IdentError::InvalidOption`] for `Samples(0)`.
+    pub fn with_search_blocks(mut self, blocks: SearchBlocks) -> Result<Self, IdentError> {
+        if blocks == SearchBlocks::Samples(0) {
+            return Err(IdentError::InvalidOption {
+                name: "search block (samples)",
+                value: 0.0,
+                requirement: ">= 1",
+            });
+        }
+        self.search_blocks = blocks;
+        Ok(self)
+    }
+
+    /// Whether the swarms search on block sums.
+    #[must_use]
+    pub fn search_blocks(&self) -> SearchBlocks {
+        self.search_blocks
+    }
+
     /// The random seed of the fit's swarm runs.
     #[must_use]
     pub fn seed(&self) -> u64 {
@@ -359,25 +444,65 @@ impl DynamicsFit {
             ts_s,
             x0,
             lad_iter: LAD_SWARM_ITER,
+            blocks: None,
         };
-        let rules = self
-            .search
-            .rules()
-            .clone()
-            .with_stall_tol_scaled(y.iter().map(|v| v.abs()).sum::<f64>())?;
         // Independent swarms, progress reported continued across the runs;
-        // the best is polished.
-        let out =
-            self.search
+        // the best is polished. With blocks, the swarms may run more than
+        // once (module docs, auto rule).
+        let mut m = match self.search_blocks {
+            SearchBlocks::Off => 1,
+            SearchBlocks::Samples(m) => m.min(r.len()),
+            SearchBlocks::Auto => block_length(r, r.len() / AUTO_MIN_BLOCKS),
+        };
+        let (mut iterations, mut evaluations) = (0, 0);
+        let mut pass = 0;
+        let (swarm, search_block_samples) = loop {
+            pass += 1;
+            let blocks = (m > 1).then(|| Blocks::new(r, y, m));
+            let p = Profile {
+                bounds: problem.bounds.clone(),
+                blocks: blocks.as_ref(),
+                ..problem
+            };
+            let scale: f64 = match &blocks {
+                Some(b) => b.y.iter().map(|v| v.abs()).sum(),
+                None => y.iter().map(|v| v.abs()).sum(),
+            };
+            let rules = self.search.rules().clone().with_stall_tol_scaled(scale)?;
+            let out = self
+                .search
                 .clone()
                 .with_stop_rules(rules)
-                .run_observed(&problem, &[], observer)?;
-        let (iterations, mut evaluations) = (out.iterations, out.evaluations);
-        let swarm = out.into_best();
+                .run_observed(&p, &[], observer)?;
+            iterations += out.iterations;
+            evaluations += out.evaluations;
+            let best = out.into_best();
+            if self.search_blocks != SearchBlocks::Auto || m == 1 || pass == AUTO_MAX_PASSES {
+                break (best, m);
+            }
+            let alpha = [10f64.powf(best.x[0]), 10f64.powf(best.x[1])];
+            let m_max = (std::f64::consts::PI
+                / (AUTO_POLE_MARGIN * fastest_pole_rad_s(alpha) * ts_s))
+                .floor();
+            if m_max >= m as f64 {
+                break (best, m);
+            }
+            // m_max ≥ 0 here (a finite, positive pole), and below m.
+            m = block_length(r, m_max as usize);
+        };
         // The polish and the final β use the full LAD solve.
         let fine = Profile {
             bounds: problem.bounds.clone(),
             lad_iter: LAD_MAX_ITER,
+            ..problem
+        };
+        // With blocks, the profile polish runs on them too (it needs up to
+        // 41 passes per evaluation) and the last polish on every sample.
+        let blocks = (search_block_samples > 1).then(|| Blocks::new(r, y, search_block_samples));
+        let fine_search = Profile {
+            bounds: problem.bounds.clone(),
+            lad_iter: LAD_MAX_ITER,
+            blocks: blocks.as_ref(),
             ..problem
         };
         let mut theta = swarm.x.clone();
@@ -387,8 +512,8 @@ impl DynamicsFit {
                 .with_tol(1e-10)?
                 .with_max_iter(2000)
                 .with_initial_step(1e-3)?;
-            let start_cost = fine.cost(&theta);
-            let p = nm.minimize(&fine, &theta)?;
+            let start_cost = fine_search.cost(&theta);
+            let p = nm.minimize(&fine_search, &theta)?;
             evaluations += p.evaluations + 1;
             if p.cost < start_cost {
                 theta = p.x;
@@ -396,7 +521,8 @@ impl DynamicsFit {
             polish = Some(p.stop_reason);
         }
         let alpha = [10f64.powf(theta[0]), 10f64.powf(theta[1])];
-        let (mut beta, _) = fine.beta(alpha).unwrap_or(([0.0; 2], f64::INFINITY));
+        let beta_from = if self.polish { &fine_search } else { &fine };
+        let (mut beta, _) = beta_from.beta(alpha).unwrap_or(([0.0; 2], f64::INFINITY));
         let mut x = [theta[0], theta[1], beta[0], beta[1]];
         if self.polish {
             // IRLS stops within ~10⁻⁴ of the exact LAD optimum when it is
@@ -433,8 +559,129 @@ impl DynamicsFit {
             seed: self.seed(),
             iterations,
             evaluations,
+            search_block_samples,
             elapsed: start.elapsed(),
         })
+    }
+}
+
+/// The block length for a wanted `m`: a divisor of the gcd of r's runs of
+/// constant value (every block then O(1)) if one is at least m/2, else m
+/// itself; 1 when m < 2.
+fn block_length(r: &[f64], m: usize) -> usize {
+    if m < 2 {
+        return 1;
+    }
+    let mut g = 0usize;
+    let mut run = 1usize;
+    for w in r.windows(2) {
+        if w[1].to_bits() == w[0].to_bits() {
+            run += 1;
+        } else {
+            g = gcd(g, run);
+            run = 1;
+            if g == 1 {
+                return m;
+            }
+        }
+    }
+    if g < 2 {
+        return m;
+    }
+    (1..=m.min(g))
+        .rev()
+        .find(|d| g.is_multiple_of(*d))
+        .filter(|&d| 2 * d >= m)
+        .unwrap_or(m)
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+/// The largest |p| of the roots of s² + α₁s + α₂, rad/s.
+fn fastest_pole_rad_s(alpha: [f64; 2]) -> f64 {
+    let disc = alpha[0] * alpha[0] - 4.0 * alpha[1];
+    if disc >= 0.0 {
+        0.5 * (alpha[0] + disc.sqrt())
+    } else {
+        alpha[1].sqrt()
+    }
+}
+
+/// A record cut into blocks of m samples (the last may be shorter): the
+/// block sums of y, and per block its first r and whether r is constant
+/// over a full block.
+struct Blocks {
+    m: usize,
+    y: Vec<f64>,
+    r0: Vec<f64>,
+    constant: Vec<bool>,
+}
+
+impl Blocks {
+    fn new(r: &[f64], y: &[f64], m: usize) -> Self {
+        let y_sum = y.chunks(m).map(|c| c.iter().sum()).collect();
+        let r0 = r.chunks(m).map(|c| c[0]).collect();
+        let constant = r
+            .chunks(m)
+            .map(|c| c.len() == m && c.iter().all(|v| v.to_bits() == c[0].to_bits()))
+            .collect();
+        Self {
+            m,
+            y: y_sum,
+            r0,
+            constant,
+        }
+    }
+
+    /// The block sums of the state of `sys` driven by `r` from its state.
+    fn state_sums(&self, sys: &DiscreteSiso<2>, r: &[f64]) -> Vec<[f64; 2]> {
+        let (a, b, _, _) = sys.matrices();
+        let (a, b) = (*a, *b);
+        let mv = |p: &[[f64; 2]; 2], x: [f64; 2]| {
+            [
+                p[0][0] * x[0] + p[0][1] * x[1],
+                p[1][0] * x[0] + p[1][1] * x[1],
+            ]
+        };
+        // Φᵐ, S_m = Σ_{i<m} Φⁱ, Γ_m and G_m = Σ_{i<m} Γ_i.
+        let (mut pw, mut s) = ([[1.0, 0.0], [0.0, 1.0]], [[0.0; 2]; 2]);
+        let (mut gi, mut gs) = ([0.0; 2], [0.0; 2]);
+        for _ in 0..self.m {
+            for i in 0..2 {
+                for j in 0..2 {
+                    s[i][j] += pw[i][j];
+                }
+                gs[i] += gi[i];
+            }
+            let g = mv(&a, gi);
+            gi = [g[0] + b[0], g[1] + b[1]];
+            let c0 = mv(&a, [pw[0][0], pw[1][0]]);
+            let c1 = mv(&a, [pw[0][1], pw[1][1]]);
+            pw = [[c0[0], c1[0]], [c0[1], c1[1]]];
+        }
+        let mut x = *sys.state();
+        let mut out = Vec::with_capacity(self.y.len());
+        for (j, chunk) in r.chunks(self.m).enumerate() {
+            if self.constant[j] {
+                let u = self.r0[j];
+                let sx = mv(&s, x);
+                out.push([sx[0] + gs[0] * u, sx[1] + gs[1] * u]);
+                let px = mv(&pw, x);
+                x = [px[0] + gi[0] * u, px[1] + gi[1] * u];
+            } else {
+                let mut acc = [0.0; 2];
+                for &u in chunk {
+                    acc[0] += x[0];
+                    acc[1] += x[1];
+                    let ax = mv(&a, x);
+                    x = [ax[0] + b[0] * u, ax[1] + b[1] * u];
+                }
+                out.push(acc);
+            }
+        }
+        out
     }
 }
 
@@ -470,6 +717,9 @@ pub struct DynamicsFitResult {
     pub iterations: u64,
     /// Profile evaluations (one ZOH, one simulation and one LAD solve each).
     pub evaluations: u64,
+    /// The block length m the best swarm searched with (1: every sample;
+    /// module docs, "Search on block sums").
+    pub search_block_samples: usize,
     /// Wall-clock time of the fit.
     pub elapsed: Duration,
 }
@@ -531,12 +781,18 @@ struct Profile<'a> {
     x0: InitialState,
     /// Reweightings of the inner LAD solve.
     lad_iter: usize,
+    /// Search on these block sums instead of every sample.
+    blocks: Option<&'a Blocks>,
 }
 
 impl Profile<'_> {
-    /// The best β for α and its eq. (12) value.
+    /// The best β for α and its eq. (12) value (of the block sums, with
+    /// blocks).
     fn beta(&self, alpha: [f64; 2]) -> Option<([f64; 2], f64)> {
         let mut sys = discretise(alpha, self.ts_s, self.x0, self.r[0]).ok()?;
+        if let Some(b) = self.blocks {
+            return lad2(&b.state_sums(&sys, self.r), &b.y, self.lad_iter);
+        }
         let phi: Vec<[f64; 2]> = self
             .r
             .iter()

@@ -1041,6 +1041,13 @@ impl Space {
     }
 }
 
+std::thread_local! {
+    /// The model outputs of a compressed objective, one buffer per thread
+    /// (an evaluation of a short compressed record would spend a tenth of
+    /// its time allocating it).
+    static BUF: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Eq. (6) over θ.
 struct Eq6Problem<'a> {
     bounds: Bounds,
@@ -1060,7 +1067,9 @@ impl Problem for Eq6Problem<'_> {
     fn cost(&self, theta: &[f64]) -> f64 {
         let params = self.space.decode(theta);
         match (InversePi::new(params, self.range), self.compressed) {
-            (Ok(m), Some(c)) => c.objective(&m).unwrap_or(f64::INFINITY),
+            (Ok(m), Some(c)) => BUF
+                .with_borrow_mut(|buf| c.objective_with(&m, buf))
+                .unwrap_or(f64::INFINITY),
             (Ok(m), None) => m
                 .sum_abs_error(self.y_lpm, self.v_v)
                 .unwrap_or(f64::INFINITY),

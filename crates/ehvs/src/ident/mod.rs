@@ -29,7 +29,7 @@ pub mod nominal;
 pub mod structure_fit;
 pub mod validate;
 
-pub use dynamics::{DynamicsFit, DynamicsFitResult, InitialState};
+pub use dynamics::{DynamicsFit, DynamicsFitResult, InitialState, SearchBlocks};
 pub use error::IdentError;
 pub use hysteresis::{HysteresisBounds, HysteresisFit, HysteresisFitResult, PolishRun, SwarmRun};
 pub use nominal::{

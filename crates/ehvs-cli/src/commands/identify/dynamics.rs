@@ -22,7 +22,7 @@ use ehvs::ident::model_structure::{
     DEFAULT_MARGIN_PERCENT, IoRecord, ModelStructure, StructureSelection, cross_validate,
 };
 use ehvs::ident::{
-    DynamicsFit, DynamicsRecord, InitialState, PlantIdentification, StructureFit,
+    DynamicsFit, DynamicsRecord, InitialState, PlantIdentification, SearchBlocks, StructureFit,
     StructureFitResult, identify_plant, select_nominal,
 };
 use ehvs::lti::Tf;
@@ -90,6 +90,12 @@ pub struct DynamicsArgs {
     /// Also fit one model to all records at once; it becomes the nominal.
     #[arg(long)]
     joint: bool,
+    /// The swarm searches on block sums of M samples (`auto`: at least 250
+    /// blocks, the block rate 4 times the fastest fitted pole), then
+    /// the polish runs on every sample; `off` searches on every sample.
+    /// Paper structure only.
+    #[arg(long, value_name = "M|auto|off", default_value = "auto", value_parser = search_blocks)]
+    search_blocks: SearchBlocks,
     #[command(flatten)]
     columns: Columns,
     /// Print one JSON object instead of the tables.
@@ -109,6 +115,14 @@ fn delay(text: &str) -> Result<Delay, String> {
         return Ok(Delay::Auto);
     }
     whole::<usize>(text).map(Delay::Fixed)
+}
+
+fn search_blocks(text: &str) -> Result<SearchBlocks, String> {
+    match text {
+        "auto" => Ok(SearchBlocks::Auto),
+        "off" => Ok(SearchBlocks::Off),
+        _ => at_least_one::<usize>(text).map(SearchBlocks::Samples),
+    }
 }
 
 /// `--order`.
@@ -142,7 +156,8 @@ pub fn run(a: &DynamicsArgs, out: &mut Out) -> Result<()> {
     let fit = DynamicsFit::new()
         .with_seed(a.seed)
         .with_initial_state(x0)
-        .with_runs(a.runs)?;
+        .with_runs(a.runs)?
+        .with_search_blocks(a.search_blocks)?;
     let spec = a.columns.spec("r", DynamicsFit::MIN_SAMPLES);
     let files: Vec<Measurement> = a
         .data
@@ -224,6 +239,8 @@ struct CandidateJson<'a> {
     initial_state: &'static str,
     seed: u64,
     evaluations: u64,
+    /// The swarm's block length (1: every sample).
+    search_block_samples: usize,
     /// Infinite (`null`) when no other candidate is finite there.
     worst_relative_distance: f64,
 }
@@ -252,6 +269,7 @@ impl<'a> DynamicsJson<'a> {
                     initial_state: c.initial_state.name(),
                     seed: c.seed,
                     evaluations: c.evaluations,
+                    search_block_samples: c.search_block_samples,
                     worst_relative_distance: *worst,
                 })
                 .collect(),

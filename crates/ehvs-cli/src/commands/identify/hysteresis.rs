@@ -10,9 +10,7 @@ use clap::Args;
 use ehvs::core::inverse::InversePiParams;
 use ehvs::data::csv::{Measurement, read_measurement};
 use ehvs::data::inverse_file::write_inverse_file;
-use ehvs::ident::compress::{
-    CompressOptions, DEFAULT_RESOLUTION_LPM, DEFAULT_RESOLUTION_V, estimate_noise_std,
-};
+use ehvs::ident::compress::{CompressOptions, auto_resolution, estimate_noise_std};
 use ehvs::ident::{HysteresisFit, HysteresisFitResult};
 use ehvs::optim::DEFAULT_SEED;
 use ehvs::optim::{Progress, StopReason};
@@ -65,12 +63,15 @@ pub struct HysteresisArgs {
     /// keeps every reversal, exact for the model's memory.
     #[arg(long, value_name = "LPM|auto", default_value = "0", value_parser = deadband)]
     deadband_lpm: Deadband,
-    /// Flow resolution of the compression's bins, L/min.
-    #[arg(long, default_value_t = DEFAULT_RESOLUTION_LPM, allow_negative_numbers = true, value_parser = non_negative)]
-    resolution_lpm: f64,
-    /// Voltage resolution of the compression's bins, V.
-    #[arg(long, default_value_t = DEFAULT_RESOLUTION_V, allow_negative_numbers = true, value_parser = non_negative)]
-    resolution_v: f64,
+    /// Flow resolution of the compression's bins, L/min, or `auto`
+    /// (default): 0.005 without a deadband, 0.2·deadband with one.
+    #[arg(long, value_name = "LPM|auto", default_value = "auto", value_parser = resolution)]
+    resolution_lpm: Resolution,
+    /// Voltage resolution of the compression's bins, V, or `auto`
+    /// (default): 0.005 without a deadband, with one the flow resolution
+    /// times span(v)/span(y).
+    #[arg(long, value_name = "V|auto", default_value = "auto", value_parser = resolution)]
+    resolution_v: Resolution,
     #[command(flatten)]
     columns: Columns,
     /// Print one JSON object instead of the tables.
@@ -90,6 +91,20 @@ fn deadband(text: &str) -> Result<Deadband, String> {
         return Ok(Deadband::Auto);
     }
     non_negative(text).map(Deadband::Lpm)
+}
+
+/// `--resolution-lpm`, `--resolution-v`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Resolution {
+    Fixed(f64),
+    Auto,
+}
+
+fn resolution(text: &str) -> Result<Resolution, String> {
+    if text == "auto" {
+        return Ok(Resolution::Auto);
+    }
+    non_negative(text).map(Resolution::Fixed)
 }
 
 /// How many noise σ the `auto` deadband is.
@@ -134,11 +149,19 @@ pub fn run(a: &HysteresisArgs, out: &mut Out) -> Result<()> {
             Deadband::Lpm(x) => x,
             Deadband::Auto => AUTO_DEADBAND_SIGMAS * estimate_noise_std(y),
         };
+        let (auto_lpm, auto_v) = auto_resolution(delta, v, y);
+        let pick = |r: Resolution, auto: f64| match r {
+            Resolution::Fixed(x) => x,
+            Resolution::Auto => auto,
+        };
         Some(
             CompressOptions::new()
                 .with_deadband_lpm(delta)
                 .context("--deadband-lpm")?
-                .with_resolution(a.resolution_lpm, a.resolution_v)
+                .with_resolution(
+                    pick(a.resolution_lpm, auto_lpm),
+                    pick(a.resolution_v, auto_v),
+                )
                 .context("--resolution-lpm/--resolution-v")?,
         )
     };
@@ -201,6 +224,8 @@ struct HysteresisJson<'a> {
     trend_objective: Option<f64>,
     compressed_points: Option<usize>,
     deadband_lpm: Option<f64>,
+    /// The compression's (flow, voltage) resolutions, (L/min, V).
+    resolution: Option<(f64, f64)>,
     max_abs_arg: f64,
     saturated_samples: u64,
     best_run: usize,
@@ -231,6 +256,7 @@ impl<'a> HysteresisJson<'a> {
             trend_objective: r.trend_objective,
             compressed_points: r.compressed_points,
             deadband_lpm: compression.map(|c| c.deadband_lpm()),
+            resolution: compression.map(|c| c.resolution()),
             objective: r.objective,
             mean_abs_err_v: r.mean_abs_err_v,
             params: &r.params,
