@@ -72,10 +72,10 @@
 //!   Nyquist rate π/(mT_s) must be 4 times the fastest fitted pole,
 //!   |p|max ≤ π/(4·mT_s) (block means then keep 97.5 % of a sinusoid at
 //!   |p|max), else the search is redone with the m that
-//!   satisfies it (at most 3 passes; m = 1 is the full search). An m that
-//!   divides the greatest common divisor of r's runs of constant value (the
-//!   PRBS clock) is preferred when one is at least m/2, so every block is
-//!   O(1).
+//!   satisfies it (at most 3 passes; m = 1 is the full search). With g the
+//!   greatest common divisor of r's runs of constant value (the PRBS
+//!   clock), m is cut to g, or to a divisor of g when one is at least m/2,
+//!   so every block is O(1).
 //! - **Cost:** a swarm evaluation is O(K/m + m) for a PRBS record (O(K) for
 //!   an input that changes every sample, but the LAD solve, which needs 7
 //!   passes, still runs on K/m blocks); the last polish is one O(K)
@@ -565,9 +565,9 @@ impl DynamicsFit {
     }
 }
 
-/// The block length for a wanted `m`: a divisor of the gcd of r's runs of
-/// constant value (every block then O(1)) if one is at least m/2, else m
-/// itself; 1 when m < 2.
+/// The block length for a wanted `m`, with g the gcd of r's runs of
+/// constant value: g if m ≥ g, else a divisor of g (every block then O(1))
+/// if one is at least m/2, else m itself; 1 when m < 2.
 fn block_length(r: &[f64], m: usize) -> usize {
     if m < 2 {
         return 1;
@@ -588,7 +588,11 @@ fn block_length(r: &[f64], m: usize) -> usize {
     if g < 2 {
         return m;
     }
-    (1..=m.min(g))
+    if m >= g {
+        // Longer blocks would hold several runs and be stepped.
+        return g;
+    }
+    (1..=m)
         .rev()
         .find(|d| g.is_multiple_of(*d))
         .filter(|&d| 2 * d >= m)
