@@ -687,7 +687,8 @@ pub const AUTO_RESOLUTION_PER_DEADBAND: f64 = 0.2;
 /// noise σ, and bins of a few σ leave the fitted objective within the
 /// fit's own spread: on a 10⁶-sample 1 kHz rig triangle (σ = 0.05 L/min,
 /// δ = 10σ̂) the compressed fit's L(ŷ) was 4387 at 0.05 and at 0.1 L/min,
-/// 4438 at 0.005 and 4468 at 0.2 (bench `ident_growth`, report of issue 15).
+/// 4438 at 0.005 and 4468 at 0.2 (`ehvs identify hysteresis --deadband-lpm auto`
+/// with the default search, seed 1; the spread of the search is about 1 %).
 #[must_use]
 pub fn auto_resolution(deadband_lpm: f64, v_v: &[f64], y_lpm: &[f64]) -> (f64, f64) {
     if deadband_lpm.is_nan() || deadband_lpm <= 0.0 {
