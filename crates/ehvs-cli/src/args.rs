@@ -218,6 +218,97 @@ impl PlantArgs {
         let (p, from) = self.load()?;
         Ok((p, Vec::new(), from))
     }
+
+    /// As [`load_with_candidates`](Self::load_with_candidates), each model
+    /// with its plant file's `delay_s` (0 without a file).
+    pub fn load_with_delays(&self) -> Result<DelayedPlants> {
+        if let Some(path) = &self.plant {
+            let f = read_plant_file(path)?;
+            let candidates = f
+                .candidates
+                .into_iter()
+                .map(|c| (c.plant, c.delay_s))
+                .collect();
+            return Ok(DelayedPlants {
+                plant: f.plant,
+                delay_s: f.delay_s,
+                candidates,
+                from: path.display().to_string(),
+            });
+        }
+        let (plant, from) = self.load()?;
+        Ok(DelayedPlants {
+            plant,
+            delay_s: 0.0,
+            candidates: Vec::new(),
+            from,
+        })
+    }
+}
+
+/// The nominal plant and the candidates, each with its `delay_s` (s).
+#[derive(Debug)]
+pub struct DelayedPlants {
+    /// The nominal plant's rational part.
+    pub plant: Tf,
+    /// Its delay, s.
+    pub delay_s: f64,
+    /// `[[candidates]]`: rational part and delay, s.
+    pub candidates: Vec<(Tf, f64)>,
+    /// Where the plant came from.
+    pub from: String,
+}
+
+impl DelayedPlants {
+    /// The first model with a delay: its name ("model 0 (nominal)", …)
+    /// and `delay_s`.
+    pub fn first_delayed(&self) -> Option<(String, f64)> {
+        std::iter::once(("model 0 (nominal)".to_owned(), self.delay_s))
+            .chain(self.candidates.iter().enumerate().map(|(i, c)| {
+                (
+                    format!("model {} ([[candidates]] entry {})", i + 1, i + 1),
+                    c.1,
+                )
+            }))
+            .find(|(_, d)| *d > 0.0)
+    }
+
+    /// Each model's delay in whole samples of `ts_s`, nominal first, by
+    /// the conversion of `ehvs validate dynamics`
+    /// ([`ehvs::ident::model_structure::LinearModel::from_tf`]: a whole
+    /// number within 1e-9 relative); one error line naming the file, the
+    /// model and the value otherwise.
+    pub fn delay_samples(&self, ts_s: f64) -> Result<(u32, Vec<u32>)> {
+        use ehvs::ident::model_structure::LinearModel;
+        let k = |tf: &Tf, delay_s: f64, label: &str| -> Result<u32> {
+            let m = LinearModel::from_tf(tf, delay_s, ts_s).with_context(|| {
+                format!(
+                    "{}: {label}: delay_s = {delay_s} s at --ts {ts_s} s",
+                    self.from
+                )
+            })?;
+            u32::try_from(m.delay_samples).map_err(|_| {
+                anyhow!(
+                    "{}: {label}: delay_s = {delay_s} s is too many samples of --ts {ts_s} s",
+                    self.from
+                )
+            })
+        };
+        let nominal = k(&self.plant, self.delay_s, "model 0 (nominal)")?;
+        let candidates = self
+            .candidates
+            .iter()
+            .enumerate()
+            .map(|(i, (tf, d))| {
+                k(
+                    tf,
+                    *d,
+                    &format!("model {} ([[candidates]] entry {})", i + 1, i + 1),
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok((nominal, candidates))
+    }
 }
 
 /// The weights of eqs. (19)-(20) and the constraint margin.

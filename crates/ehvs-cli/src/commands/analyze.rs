@@ -4,6 +4,11 @@
 //! sampled-data check at the controller's sample time (ZOH plant, the rig's
 //! discrete PID) with warnings when sampling loses stability or margin.
 //!
+//! A plant file's `delay_s` (per model) is in the sampled loop exactly,
+//! `z^-K` with `K = delay_s / ts` (whole samples, else exit 2), plus
+//! `--delay-samples`; the continuous figures are of the rational part
+//! `P(s)` and the text says so when a model has a delay.
+//!
 //! `--json` prints `{"kp","ki","kd","ws_s_hinf","wt_t_hinf","max_pole_re",
 //! "feasible", …, "sampled": {…}}`.
 
@@ -63,7 +68,7 @@ pub struct AnalyzeArgs {
     /// Derivative filter time constant of the discrete PID, s. Default: ts/10.
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = number)]
     tau_f: Option<f64>,
-    /// Samples of computation or transport delay in the sampled loop (z^-K), at most 16.
+    /// Samples of computation delay in the sampled loop (z^-K), added to every model's own delay_s/ts from the plant file; the total at most 16.
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole::<u32>)]
     delay_samples: u32,
     /// Check every model of the plant file (the nominal one and each [[candidates]] entry), continuous and sampled.
@@ -189,7 +194,8 @@ impl<'a> SampledJson<'a> {
 
 /// Runs `ehvs analyze`.
 pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
-    let (plant, candidates, from) = a.plant.load_with_candidates()?;
+    let plants = a.plant.load_with_delays()?;
+    let (plant, from) = (plants.plant.clone(), plants.from.clone());
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
     let controller = match &a.pid {
@@ -221,20 +227,43 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
             a.delay_samples
         );
     }
+    // Each model's own delay in samples of ts; --delay-samples adds
+    // computation delay to every model's.
+    let (k0, ks) = plants.delay_samples(ts)?;
+    if let Some(k) = std::iter::once(k0)
+        .chain(ks.iter().copied())
+        .find(|&k| k.saturating_add(a.delay_samples) > MAX_DELAY_SAMPLES)
+    {
+        bail!(
+            "{from}: a model's delay_s of {k} samples plus --delay-samples {} exceeds {MAX_DELAY_SAMPLES} samples",
+            a.delay_samples
+        );
+    }
     let loop_gain = loop_gain(a, controller.as_ref(), ts)?;
-    let spec = SampledSpec {
+    // The set's spec carries --delay-samples only; the nominal loop's
+    // spec adds the nominal model's own delay (ModelSet::sampled_spec).
+    let base = SampledSpec {
         tau_f_s: tau_f,
         delay_samples: a.delay_samples,
         integrator,
         loop_gain: loop_gain.as_ref().map_or(1.0, |g| g.gain),
         ..SampledSpec::new(ts)
     };
+    let spec = SampledSpec {
+        delay_samples: a.delay_samples + k0,
+        ..base
+    };
     let sd = sampled_data_check_spec(&plant, &gains, spec, &an)
         .with_context(|| format!("--ts/--tau-f, {}", src()))?;
     let sc = sampled_check(&plant, &gains, &w, spec, margin)
         .with_context(|| format!("--ts/--tau-f, {}", src()))?;
     let robust = if a.robust {
-        let set = ModelSet::with_candidates(plant.clone(), &candidates).with_sampled(Some(spec));
+        let set = ModelSet::with_delayed_candidates(
+            plant.clone(),
+            k0,
+            plants.candidates.iter().map(|c| &c.0).zip(ks),
+        )
+        .with_sampled(Some(base));
         Some(certify(&set, &gains, &w, margin).with_context(src)?)
     } else {
         None
@@ -267,6 +296,12 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
         b.m2,
         b.n2
     );
+    if let Some((label, d)) = plants.first_delayed() {
+        outln!(
+            out,
+            "  delay: {label} has delay_s = {d} s; the continuous figures below are of the rational part P(s) without it, the sampled loop has it exactly (z^-K)"
+        );
+    }
     outln!(out);
     print_analysis(out, &an, &gains);
     outln!(

@@ -396,6 +396,10 @@ pub fn print_sampled_check(out: &mut Out, c: &SampledCheck) {
 #[derive(Debug, Serialize)]
 pub struct ModelJson {
     index: usize,
+    /// The sampled loop's total delay in samples (the model's own plus
+    /// `--delay-samples`), with a sampled loop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    delay_samples: Option<u32>,
     ws_s_hinf: Option<f64>,
     wt_t_hinf: Option<f64>,
     ws_s_upper_bound: Option<f64>,
@@ -412,6 +416,7 @@ pub fn models_json(c: &RobustCertificate) -> Vec<ModelJson> {
         .iter()
         .map(|m| ModelJson {
             index: m.index,
+            delay_samples: m.sampled.as_ref().map(|s| s.spec.delay_samples),
             ws_s_hinf: m.continuous.ws_s.map(|n| n.value),
             wt_t_hinf: m.continuous.wt_t.map(|n| n.value),
             ws_s_upper_bound: m.continuous.ws_s.map(|n| n.upper_bound),
@@ -495,6 +500,22 @@ pub fn print_models(out: &mut Out, c: &RobustCertificate) {
         out,
         "  (model 0: the nominal plant; model i: [[candidates]] entry i of the plant file, duplicates of an earlier model left out)"
     );
+    let delays: Vec<String> = c
+        .models
+        .iter()
+        .filter_map(|m| {
+            m.sampled
+                .as_ref()
+                .map(|s| format!("{}: {}", m.index, s.spec.delay_samples))
+        })
+        .collect();
+    if !delays.is_empty() {
+        outln!(
+            out,
+            "  delay of each sampled loop, samples (model: K = delay_s/T + --delay-samples): {}",
+            delays.join(", ")
+        );
+    }
 }
 
 /// The active (binding) constraints as text.

@@ -33,6 +33,7 @@
 //! wt_t_hinf = 0.99999999
 //! sampled_ws_s_hinf = 0.9999   # optional: the sampled loop at ts_s
 //! sampled_wt_t_hinf = 0.84
+//! delay_samples = 3            # optional: samples of delay in that sampled loop
 //! gamma = 0.99999999           # worst certified upper bound over every constrained loop
 //!
 //! [[certificate.model]]        # optional, one per model of the set
@@ -41,6 +42,7 @@
 //! wt_t_hinf = 0.99
 //! sampled_ws_s_hinf = 0.99     # optional
 //! sampled_wt_t_hinf = 0.84     # optional
+//! delay_samples = 3            # optional: delay_s/ts_s + computation delay
 //! ```
 //!
 //! Defaults: a file with only `[pid] kp, ki, kd` (a `pid.toml`) reads, with
@@ -145,6 +147,11 @@ pub struct Certificate {
     /// `‖W_T T_d‖` on the sampled loop at `ts_s`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampled_wt_t_hinf: Option<f64>,
+    /// Samples of delay in model `model_index`'s sampled loop (its
+    /// `delay_s / ts_s` plus the computation delay); absent in files
+    /// written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay_samples: Option<u32>,
     /// The worst certified upper bound over every constrained loop.
     pub gamma: f64,
     /// Per model.
@@ -168,6 +175,10 @@ pub struct CertifiedModel {
     /// `‖W_T T_d‖`, sampled.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampled_wt_t_hinf: Option<f64>,
+    /// Samples of delay in this model's sampled loop (as
+    /// [`Certificate::delay_samples`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay_samples: Option<u32>,
 }
 
 #[derive(Deserialize)]
@@ -520,6 +531,7 @@ mod tests {
                 wt_t_hinf: 0.98,
                 sampled_ws_s_hinf: Some(0.999),
                 sampled_wt_t_hinf: Some(0.8),
+                delay_samples: Some(3),
                 gamma: 0.999,
                 per_model: vec![
                     CertifiedModel {
@@ -528,6 +540,7 @@ mod tests {
                         wt_t_hinf: 0.98,
                         sampled_ws_s_hinf: Some(0.999),
                         sampled_wt_t_hinf: Some(0.8),
+                        delay_samples: Some(3),
                     },
                     CertifiedModel {
                         index: 3,
@@ -535,6 +548,7 @@ mod tests {
                         wt_t_hinf: 0.96,
                         sampled_ws_s_hinf: None,
                         sampled_wt_t_hinf: None,
+                        delay_samples: None,
                     },
                 ],
             }),

@@ -124,6 +124,12 @@ pub struct ModelSet {
     /// Each model's index as the user knows it (e.g. 0 for the nominal
     /// plant, `i + 1` for `[[candidates]]` entry `i`).
     pub labels: Vec<usize>,
+    /// Each model's own delay in samples of the sampled loop (a plant
+    /// file's `delay_s / ts`), one per model; model `i`'s sampled loop has
+    /// `sampled.delay_samples + delays[i]` samples of delay (the spec's
+    /// is the computation delay common to all). The continuous loops are
+    /// the rational parts `P_i(s)`, without the delay.
+    pub delays: Vec<u32>,
     /// The sampled loop, if constraints (24)–(25) must hold on it.
     pub sampled: Option<SampledSpec>,
     /// Whether (24)–(25) must hold in continuous time too.
@@ -137,6 +143,7 @@ impl ModelSet {
         Self {
             models: vec![plant],
             labels: vec![0],
+            delays: vec![0],
             sampled: None,
             continuous: true,
         }
@@ -147,14 +154,45 @@ impl ModelSet {
     /// of its candidates); labels 0 (nominal) and `i + 1` (candidate `i`).
     #[must_use]
     pub fn with_candidates<'a>(nominal: Tf, candidates: impl IntoIterator<Item = &'a Tf>) -> Self {
+        Self::with_delayed_candidates(nominal, 0, candidates.into_iter().map(|c| (c, 0)))
+    }
+
+    /// As [`with_candidates`](Self::with_candidates), each model with its
+    /// own delay in samples ([`ModelSet::delays`]); a duplicate is the same
+    /// transfer function with the same delay.
+    #[must_use]
+    pub fn with_delayed_candidates<'a>(
+        nominal: Tf,
+        nominal_delay: u32,
+        candidates: impl IntoIterator<Item = (&'a Tf, u32)>,
+    ) -> Self {
         let mut s = Self::nominal(nominal);
-        for (i, c) in candidates.into_iter().enumerate() {
-            if !s.models.iter().any(|m| m == c) {
+        s.delays[0] = nominal_delay;
+        for (i, (c, k)) in candidates.into_iter().enumerate() {
+            if !s
+                .models
+                .iter()
+                .zip(&s.delays)
+                .any(|(m, &d)| m == c && d == k)
+            {
                 s.models.push(c.clone());
                 s.labels.push(i + 1);
+                s.delays.push(k);
             }
         }
         s
+    }
+
+    /// The sampled loop of model `i` (position in the set): the set's spec
+    /// with the model's own delay added; `None` without a sampled loop.
+    #[must_use]
+    pub fn sampled_spec(&self, i: usize) -> Option<SampledSpec> {
+        self.sampled.map(|s| SampledSpec {
+            delay_samples: s
+                .delay_samples
+                .saturating_add(self.delays.get(i).copied().unwrap_or(0)),
+            ..s
+        })
     }
 
     /// The same set with the sampled loop `spec`.
@@ -165,11 +203,14 @@ impl ModelSet {
     }
 
     fn validate(&self) -> Result<(), DesignError> {
-        if self.models.is_empty() || self.labels.len() != self.models.len() {
+        if self.models.is_empty()
+            || self.labels.len() != self.models.len()
+            || self.delays.len() != self.models.len()
+        {
             return Err(DesignError::InvalidParameter {
                 name: "model set",
                 value: self.models.len() as f64,
-                requirement: "at least one model, one label per model",
+                requirement: "at least one model, one label and one delay per model",
             });
         }
         if !self.continuous && self.sampled.is_none() {
@@ -240,7 +281,12 @@ impl<'a> RobustProblem<'a> {
         let loops = set
             .models
             .iter()
-            .map(|m| set.sampled.map(|s| SampledLoop::new(m, s)).transpose())
+            .enumerate()
+            .map(|(i, m)| {
+                set.sampled_spec(i)
+                    .map(|s| SampledLoop::new(m, s))
+                    .transpose()
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let (lo, hi) = bounds.to_vecs();
         Ok(Self {
@@ -562,7 +608,7 @@ pub fn certify(
             }
         }
     };
-    for (m, &index) in set.models.iter().zip(&set.labels) {
+    for (i, (m, &index)) in set.models.iter().zip(&set.labels).enumerate() {
         let (mut m_ws, mut m_wt) = (0.0_f64, 0.0_f64);
         let cont = check_design(m, gains, w, margin)?;
         worst_re = worst_re.max(cont.max_pole_re);
@@ -576,7 +622,7 @@ pub fn certify(
             });
             take(index, LoopKind::Continuous, norms, &mut m_ws, &mut m_wt);
         }
-        let sampled = match set.sampled {
+        let sampled = match set.sampled_spec(i) {
             Some(spec) => {
                 let c = SampledLoop::new(m, spec)?.check(gains, w, margin, &opts)?;
                 feasible &= c.feasible;

@@ -4,6 +4,13 @@
 //! too, with `--robust` on every model of the plant file; `--out` writes
 //! `pid.toml`.
 //!
+//! A plant file's `delay_s` (per model) enters the sampled loop exactly as
+//! `z^-K`, `K = delay_s / ts` (a whole number of samples, else exit 2);
+//! `--delay-samples` adds computation delay to every model's own. The
+//! continuous constraints are on the rational parts `P(s)`; without `--ts`
+//! a model with `delay_s > 0` is refused (no pure delay in the continuous
+//! certificate).
+//!
 //! `--json` prints `{"kp","ki","kd","ws_s_hinf","wt_t_hinf",
 //! "max_pole_re","feasible","seed", …}` (more fields follow those, see
 //! [`crate::view::analysis`]); an infeasible spec adds `"infeasible"` (the
@@ -34,7 +41,7 @@ use ehvs::optim::DEFAULT_SEED;
 use ehvs::optim::StopReason;
 use serde::Serialize;
 
-use crate::args::{PlantArgs, WeightArgs, number, positive, seed, whole};
+use crate::args::{DelayedPlants, PlantArgs, WeightArgs, number, positive, seed, whole};
 use crate::format::{opt_num, sig, tf_string};
 use crate::output::{Layout, Out, outln};
 use crate::view::analysis::{
@@ -60,7 +67,7 @@ pub struct PidArgs {
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = number,
           requires = "ts")]
     tau_f: Option<f64>,
-    /// Samples of computation or transport delay in the sampled loop (z^-K), at most 16 (with --ts).
+    /// Samples of computation delay in the sampled loop (z^-K), added to every model's own delay_s/ts from the plant file; the total at most 16 (with --ts).
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole::<u32>)]
     delay_samples: u32,
     /// Constrain every model of the plant file (the nominal one and each [[candidates]] entry); the objective is the worst-case decay rate.
@@ -324,6 +331,9 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         .output("--out", &a.out)
         .clean_on_signals(true)
         .check()?;
+    if a.ts.is_none() {
+        refuse_continuous_delay(&a.plant.load_with_delays()?, a.robust)?;
+    }
     if a.ts.is_some() || a.robust {
         return run_robust(a, out);
     }
@@ -457,6 +467,7 @@ fn controller_file(
             wt_t_hinf: value(nominal.continuous.wt_t),
             sampled_ws_s_hinf: sw,
             sampled_wt_t_hinf: st,
+            delay_samples: nominal.sampled.as_ref().map(|s| s.spec.delay_samples),
             gamma: c.gamma_upper_bound,
             per_model: if c.models.len() > 1 {
                 c.models
@@ -469,6 +480,7 @@ fn controller_file(
                             wt_t_hinf: value(m.continuous.wt_t),
                             sampled_ws_s_hinf: sw,
                             sampled_wt_t_hinf: st,
+                            delay_samples: m.sampled.as_ref().map(|s| s.spec.delay_samples),
                         }
                     })
                     .collect()
@@ -491,9 +503,61 @@ fn weights_comment(w: &Weights) -> String {
     )
 }
 
+/// Without `--ts`, a model with `delay_s > 0` is refused: the continuous
+/// certificate (the level set on a rational `P(s)`) cannot include a pure
+/// delay exactly, and a Padé approximant would certify another loop; the
+/// sampled loop treats it exactly (`z^-K`). Only the nominal model counts
+/// without `--robust`.
+fn refuse_continuous_delay(p: &DelayedPlants, robust: bool) -> Result<()> {
+    let delayed = if robust {
+        p.first_delayed()
+    } else {
+        (p.delay_s > 0.0).then(|| ("model 0 (nominal)".to_owned(), p.delay_s))
+    };
+    if let Some((label, d)) = delayed {
+        bail!(
+            "{}: {label}: delay_s = {d} s: the continuous-time certificate cannot include a pure delay; give --ts T (the sampled loop treats it exactly as z^-K, K = delay_s/T)",
+            p.from
+        );
+    }
+    Ok(())
+}
+
+/// The model set of `design pid --ts/--robust`: each model with its own
+/// delay in samples of `--ts` (`delay_s / ts`); `--delay-samples` is added
+/// to every model's (through the spec).
+fn model_set(a: &PidArgs, p: &DelayedPlants, spec: Option<SampledSpec>) -> Result<ModelSet> {
+    let (k0, ks) = match spec {
+        Some(s) => p.delay_samples(s.ts_s)?,
+        None => (0, vec![0; p.candidates.len()]),
+    };
+    let total = |k: u32| k.saturating_add(a.delay_samples);
+    if let Some(k) = std::iter::once(k0)
+        .chain(ks.iter().copied())
+        .find(|&k| total(k) > MAX_DELAY_SAMPLES)
+    {
+        bail!(
+            "{}: a model's delay_s of {k} samples plus --delay-samples {} exceeds {MAX_DELAY_SAMPLES} samples",
+            p.from,
+            a.delay_samples
+        );
+    }
+    let set = if a.robust {
+        ModelSet::with_delayed_candidates(
+            p.plant.clone(),
+            k0,
+            p.candidates.iter().map(|c| &c.0).zip(ks),
+        )
+    } else {
+        ModelSet::with_delayed_candidates(p.plant.clone(), k0, std::iter::empty())
+    };
+    Ok(set.with_sampled(spec))
+}
+
 /// `design pid --ts` and/or `--robust`: [`tune_robust`] on the model set.
 fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
-    let (plant, candidates, from) = a.plant.load_with_candidates()?;
+    let plants = a.plant.load_with_delays()?;
+    let (plant, from) = (plants.plant.clone(), plants.from.clone());
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
     if a.delay_samples > MAX_DELAY_SAMPLES {
@@ -510,12 +574,7 @@ fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
         delay_samples: a.delay_samples,
         ..SampledSpec::new(ts)
     });
-    let set = if a.robust {
-        ModelSet::with_candidates(plant.clone(), &candidates)
-    } else {
-        ModelSet::nominal(plant.clone())
-    }
-    .with_sampled(spec);
+    let set = model_set(a, &plants, spec)?;
     let opts = RobustOptions {
         seed: a.seed,
         margin,
@@ -617,9 +676,14 @@ fn set_words(set: &ModelSet) -> String {
     };
     match set.sampled {
         Some(s) => format!(
-            "{models}, continuous and sampled at T = {} s ({} samples of delay)",
+            "{models}, continuous and sampled at T = {} s ({} samples of delay{})",
             sig(s.ts_s, 6),
-            s.delay_samples
+            s.delay_samples,
+            if set.delays.iter().any(|&k| k > 0) {
+                " added to each model's own delay_s/T"
+            } else {
+                ""
+            }
         ),
         None => format!("{models}, continuous"),
     }
