@@ -194,7 +194,10 @@ impl<'a> SampledJson<'a> {
 
 /// Runs `ehvs analyze`.
 pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
-    let plants = a.plant.load_with_delays()?;
+    let mut plants = a.plant.load_with_delays()?;
+    if !a.robust {
+        plants.candidates.clear();
+    }
     let (plant, from) = (plants.plant.clone(), plants.from.clone());
     let w = a.weights.weights()?;
     let margin = a.weights.margin;

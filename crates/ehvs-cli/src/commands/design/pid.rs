@@ -523,7 +523,8 @@ fn refuse_continuous_delay(p: &DelayedPlants, robust: bool) -> Result<()> {
     Ok(())
 }
 
-/// The model set of `design pid --ts/--robust`: each model with its own
+/// The model set of `design pid --ts/--robust` (`p` without candidates
+/// unless `--robust`): each model with its own
 /// delay in samples of `--ts` (`delay_s / ts`); `--delay-samples` is added
 /// to every model's (through the spec).
 fn model_set(a: &PidArgs, p: &DelayedPlants, spec: Option<SampledSpec>) -> Result<ModelSet> {
@@ -542,21 +543,20 @@ fn model_set(a: &PidArgs, p: &DelayedPlants, spec: Option<SampledSpec>) -> Resul
             a.delay_samples
         );
     }
-    let set = if a.robust {
-        ModelSet::with_delayed_candidates(
-            p.plant.clone(),
-            k0,
-            p.candidates.iter().map(|c| &c.0).zip(ks),
-        )
-    } else {
-        ModelSet::with_delayed_candidates(p.plant.clone(), k0, std::iter::empty())
-    };
+    let set = ModelSet::with_delayed_candidates(
+        p.plant.clone(),
+        k0,
+        p.candidates.iter().map(|c| &c.0).zip(ks),
+    );
     Ok(set.with_sampled(spec))
 }
 
 /// `design pid --ts` and/or `--robust`: [`tune_robust`] on the model set.
 fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
-    let plants = a.plant.load_with_delays()?;
+    let mut plants = a.plant.load_with_delays()?;
+    if !a.robust {
+        plants.candidates.clear();
+    }
     let (plant, from) = (plants.plant.clone(), plants.from.clone());
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
