@@ -15,8 +15,8 @@ use anyhow::{Context, Result, anyhow};
 use clap::{Args, ValueEnum};
 use ehvs::core::pid::Integrator;
 use ehvs::core::structure::StructureKind;
-use ehvs::data::plant_file::read_plant_file;
-use ehvs::data::rig_file::read_rig_file;
+use ehvs::data::plant_file::PlantFile;
+use ehvs::data::toml::Artefact;
 use ehvs::design::check::DEFAULT_MARGIN;
 use ehvs::design::closed_loop::paper_plant;
 use ehvs::design::weights::{WeightBounds, Weights};
@@ -195,7 +195,7 @@ impl PlantArgs {
     /// The plant and where it came from.
     pub fn load(&self) -> Result<(Tf, String)> {
         if let Some(path) = &self.plant {
-            let f = read_plant_file(path)?;
+            let f = PlantFile::read(path)?;
             return Ok((f.plant, path.display().to_string()));
         }
         match (&self.num, &self.den) {
@@ -211,7 +211,7 @@ impl PlantArgs {
     /// file) and where it came from (`--robust`).
     pub fn load_with_candidates(&self) -> Result<(Tf, Vec<Tf>, String)> {
         if let Some(path) = &self.plant {
-            let f = read_plant_file(path)?;
+            let f = PlantFile::read(path)?;
             let c = f.candidates.into_iter().map(|c| c.plant).collect();
             return Ok((f.plant, c, path.display().to_string()));
         }
@@ -317,7 +317,7 @@ impl RigArgs {
     /// The rig configuration: the file's, or the built-in rig.
     pub fn config(&self) -> Result<RigConfig> {
         Ok(match &self.rig {
-            Some(path) => read_rig_file(path)?,
+            Some(path) => RigConfig::read(path)?,
             None => RigConfig::default(),
         })
     }

@@ -7,6 +7,8 @@
 
 mod runtime_support;
 
+use ehvs::data::controller_file::ControllerFile;
+use ehvs::data::toml::Artefact;
 use runtime_support::{controller_files, ehvs};
 
 #[test]
@@ -25,7 +27,7 @@ fn design_writes_ts_and_kv_and_run_refuses_another_sample_time() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let file = ehvs::data::controller_file::read_controller_file(&ctrl).unwrap();
+    let file = ControllerFile::read(&ctrl).unwrap();
     assert_eq!(file.ts_s, Some(0.05));
     let s = file.structure.unwrap();
     assert_eq!(s.kv_v_per_lpm, Some(0.7));

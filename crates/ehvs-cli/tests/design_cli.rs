@@ -7,6 +7,9 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::process::{Command, Output};
 
+use ehvs::core::pid::PidGains;
+use ehvs::data::controller_file::ControllerFile;
+use ehvs::data::toml::Artefact;
 use serde_json::Value;
 
 fn ehvs(args: &[&str]) -> Output {
@@ -102,8 +105,8 @@ fn design_pid_writes_a_pid_file_the_other_commands_read() {
         text.contains("feasible: yes") && text.contains("wrote"),
         "{text}"
     );
-    let g = ehvs::data::pid_file::read_pid_file(&out).unwrap();
-    let c = ehvs::data::controller_file::read_controller_file(&out).unwrap();
+    let g = PidGains::read(&out).unwrap();
+    let c = ControllerFile::read(&out).unwrap();
     assert_eq!(c.gains, g);
     let cert = c.certificate.expect("the certificate is written");
     assert_eq!((cert.models, cert.seed), (1, Some(7)));
@@ -519,7 +522,7 @@ fn design_cutoff_scan_marks_the_feasible_window() {
 fn analyze_kv_scales_the_sampled_loop_as_the_gains_would() {
     let dir = tempfile::tempdir().unwrap();
     let inv = dir.path().join("inverse.toml");
-    ehvs::data::inverse_file::write_inverse_file(&inv, &ehvs::rig::default_inverse(), &[]).unwrap();
+    ehvs::rig::default_inverse().write(&inv, &[]).unwrap();
     let inv_s = inv.to_str().unwrap();
     let (kp, ki, kd) = (0.011537, 3.67703857, 0.00000918);
     let run = |g: f64, kv: Option<&str>| {

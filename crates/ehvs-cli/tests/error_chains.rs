@@ -10,8 +10,8 @@ use std::path::Path;
 use ehvs::core::inverse::InverseError;
 use ehvs::core::pid::{Pid, PidGains};
 use ehvs::data::csv::read_table;
-use ehvs::data::plant_file::{parse_plant_file, read_plant_file};
-use ehvs::data::rig_file::parse_rig_file;
+use ehvs::data::plant_file::PlantFile;
+use ehvs::data::toml::Artefact;
 use ehvs::design::DesignError;
 use ehvs::ident::IdentError;
 use ehvs::lti::{LtiError, Tf};
@@ -82,9 +82,9 @@ fn library_errors_hold_each_cause_once() {
     let missing = Path::new("/nonexistent-ehvs-error-chains/plant.toml");
     let errors: Vec<Box<dyn Error>> = vec![
         // ehvs::data
-        Box::new(read_plant_file(missing).unwrap_err()),
-        Box::new(parse_plant_file("p.toml", "[plant]\nnum = [1.0]\n").unwrap_err()),
-        Box::new(parse_rig_file("r.toml", "ts_s = -1\n").unwrap_err()),
+        Box::new(PlantFile::read(missing).unwrap_err()),
+        Box::new(PlantFile::parse("p.toml", "[plant]\nnum = [1.0]\n").unwrap_err()),
+        Box::new(RigConfig::parse("r.toml", "ts_s = -1\n").unwrap_err()),
         Box::new(read_table(&missing.with_extension("csv")).unwrap_err()),
         // ehvs::sim, ehvs::ident, ehvs::design, ehvs::signal
         Box::new(SimError::from(rig_error.clone())),
@@ -122,7 +122,7 @@ fn library_errors_hold_each_cause_once() {
         }),
         Box::new(DemoError::Artefact {
             file: "plant.toml".to_owned(),
-            error: Box::new(read_plant_file(missing).unwrap_err()),
+            error: Box::new(PlantFile::read(missing).unwrap_err()),
         }),
     ];
     for e in &errors {
@@ -133,7 +133,7 @@ fn library_errors_hold_each_cause_once() {
 #[test]
 fn the_printed_line_names_each_cause_once() {
     let missing = Path::new("/nonexistent-ehvs-error-chains/plant.toml");
-    let e = anyhow::Error::new(read_plant_file(missing).unwrap_err()).context("--plant");
+    let e = anyhow::Error::new(PlantFile::read(missing).unwrap_err()).context("--plant");
     assert_eq!(
         format!("{e:#}"),
         "--plant: /nonexistent-ehvs-error-chains/plant.toml: No such file or directory (os error 2)"

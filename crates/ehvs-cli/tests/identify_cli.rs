@@ -6,9 +6,10 @@ use std::process::{Command, Output};
 
 use ehvs::core::actuator::VoltRange;
 use ehvs::core::inverse::InversePi;
+use ehvs::core::inverse::InversePiParams;
 use ehvs::data::csv::{ColumnSpec, read_measurement, write_csv};
-use ehvs::data::inverse_file::read_inverse_file;
-use ehvs::data::plant_file::read_plant_file;
+use ehvs::data::plant_file::PlantFile;
+use ehvs::data::toml::Artefact;
 use ehvs::rig::hysteresis::{ValveConfig, ValveModel};
 use ehvs::rig::{RigConfig, VirtualRig, default_inverse};
 use ehvs::signal::{Prbs, Signal, Triangle};
@@ -224,7 +225,7 @@ fn identify_hysteresis_writes_the_inverse_and_json() {
     assert!(j["mean_abs_err_v"].as_f64().unwrap() < 0.1, "{j}");
     // The file and the JSON hold the same numbers (compared as floats:
     // serde_json's default parser may be 1 ulp off the shortest text).
-    let params = read_inverse_file(&inv).unwrap();
+    let params = InversePiParams::read(&inv).unwrap();
     let flat = |v: &Value| -> Vec<f64> {
         let p = &v["params"];
         let mut x = vec![
@@ -301,7 +302,7 @@ fn identify_dynamics_writes_the_plant_and_json() {
         assert!(c["objective"].as_f64().unwrap() > 0.0);
         assert_eq!(c["den"].as_array().unwrap().len(), 3);
     }
-    let f = read_plant_file(&plant).unwrap();
+    let f = PlantFile::read(&plant).unwrap();
     assert_eq!(f.candidates.len(), 3);
     let nominal = j["nominal"]["index"].as_u64().unwrap() as usize;
     assert_eq!(f.candidates[nominal].plant, f.plant);
@@ -463,7 +464,7 @@ fn identify_dynamics_order_auto_finds_third_order_with_delay() {
     assert_eq!(j["structure"]["zeros"], 0, "{j}");
     assert_eq!(j["structure"]["delay_samples"], 3, "{j}");
     assert_eq!(j["selection"].as_array().unwrap().len(), 6 * 5);
-    let f = read_plant_file(&plant).unwrap();
+    let f = PlantFile::read(&plant).unwrap();
     assert!((f.delay_s - 0.3).abs() < 1e-12, "{}", f.delay_s);
     assert_eq!(f.plant.den().coeffs().len(), 4);
     assert_eq!(f.candidates.len(), 3);
@@ -498,7 +499,7 @@ fn identify_dynamics_order_auto_finds_third_order_with_delay() {
         j["nominal_index"].is_null() && j["joint"].is_object(),
         "{j}"
     );
-    let den = read_plant_file(&joint)
+    let den = PlantFile::read(&joint)
         .unwrap()
         .plant
         .den()

@@ -4,9 +4,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use ehvs::data::inverse_file::write_inverse_file;
-use ehvs::data::pid_file::write_pid_file;
-use ehvs::data::rig_file::write_rig_file;
+use ehvs::data::toml::Artefact;
 use ehvs::rig::{RigConfig, default_inverse};
 
 fn ehvs(args: &[&str]) -> Output {
@@ -159,9 +157,11 @@ fn files_for_rig_inverse_pid_and_reference() {
         path(dir.path(), "ref.csv"),
     );
     // The default rig, inverse and gains written out give the default run.
-    write_rig_file(Path::new(&rig), &RigConfig::default(), &[]).unwrap();
-    write_inverse_file(Path::new(&inv), &default_inverse(), &[]).unwrap();
-    write_pid_file(Path::new(&pid), &ehvs::core::pid::PidGains::PAPER, &[]).unwrap();
+    RigConfig::default().write(Path::new(&rig), &[]).unwrap();
+    default_inverse().write(Path::new(&inv), &[]).unwrap();
+    ehvs::core::pid::PidGains::PAPER
+        .write(Path::new(&pid), &[])
+        .unwrap();
     let from_files = json(&["--rig", &rig, "--inverse", &inv, "--pid", &pid]);
     assert_eq!(from_files, json(&[]));
     // A reference file with columns t and y_d.

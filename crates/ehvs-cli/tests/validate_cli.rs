@@ -8,7 +8,7 @@ use std::process::{Command, Output};
 use ehvs::core::actuator::VoltRange;
 use ehvs::core::inverse::InversePi;
 use ehvs::data::csv::write_csv;
-use ehvs::data::inverse_file::write_inverse_file;
+use ehvs::data::toml::Artefact;
 use ehvs::rig::default_inverse;
 use ehvs::rig::hysteresis::{ValveConfig, ValveModel};
 use ehvs::signal::{Signal, Triangle};
@@ -212,7 +212,7 @@ fn hysteresis_reports_the_objective_and_the_compensation() {
     let data = dir.path().join("tri.csv");
     write_csv(&data, &[("t", &tri.times_s()), ("v", &v), ("y", &y)]).unwrap();
     let inverse = dir.path().join("inverse.toml");
-    write_inverse_file(&inverse, &default_inverse(), &[]).unwrap();
+    default_inverse().write(&inverse, &[]).unwrap();
 
     // A feedforward record: r through the inverse into the valve.
     let r: Vec<f64> = y.iter().map(|x| 0.9 * x + 0.3).collect();

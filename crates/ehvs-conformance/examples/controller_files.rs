@@ -6,17 +6,20 @@
 //! cargo run --release -p ehvs-conformance --example controller_files -- DIR
 //! ```
 
+use ehvs::data::toml::Artefact;
+
 fn main() {
     let dir = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
     let inv = dir.join("inverse.toml");
     let pid = dir.join("pid.toml");
-    if let Err(e) =
-        ehvs::data::inverse_file::write_inverse_file(&inv, &ehvs::rig::default_inverse(), &[])
-            .map_err(|e| e.to_string())
-            .and_then(|()| {
-                ehvs::data::pid_file::write_pid_file(&pid, &ehvs::core::pid::PidGains::PAPER, &[])
-                    .map_err(|e| e.to_string())
-            })
+    if let Err(e) = ehvs::rig::default_inverse()
+        .write(&inv, &[])
+        .map_err(|e| e.to_string())
+        .and_then(|()| {
+            ehvs::core::pid::PidGains::PAPER
+                .write(&pid, &[])
+                .map_err(|e| e.to_string())
+        })
     {
         eprintln!("controller_files: {e}");
         std::process::exit(2);

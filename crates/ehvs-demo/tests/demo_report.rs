@@ -9,11 +9,12 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use ehvs::core::inverse::InversePiParams;
+use ehvs::core::pid::PidGains;
 use ehvs::data::csv::{ColumnSpec, read_measurement};
-use ehvs::data::inverse_file::read_inverse_file;
-use ehvs::data::pid_file::read_pid_file;
-use ehvs::data::plant_file::read_plant_file;
-use ehvs::data::rig_file::read_rig_file;
+use ehvs::data::plant_file::PlantFile;
+use ehvs::data::toml::Artefact;
+use ehvs::rig::RigConfig;
 use ehvs_demo::{DemoOptions, DemoRun, NoProgress, figures, run, write_report};
 use serde_json::Value;
 
@@ -249,14 +250,14 @@ fn measured_noise_transmission_matches_the_linear_sampled_loop() {
 fn artefacts_parse_with_the_real_readers() {
     let (r, _) = shared();
     let dir = report_dir();
-    let inverse = read_inverse_file(&dir.join("inverse.toml")).unwrap();
+    let inverse = InversePiParams::read(&dir.join("inverse.toml")).unwrap();
     assert_eq!(inverse, r.section2.fit.params);
-    let plant = read_plant_file(&dir.join("plant.toml")).unwrap();
+    let plant = PlantFile::read(&dir.join("plant.toml")).unwrap();
     assert_eq!(plant.plant, r.section3.ident.nominal().plant);
     assert_eq!(plant.candidates.len(), r.budget.prbs_repetitions);
-    let pid = read_pid_file(&dir.join("pid.toml")).unwrap();
+    let pid = PidGains::read(&dir.join("pid.toml")).unwrap();
     assert_eq!(pid, r.design.tuning.gains);
-    let rig = read_rig_file(&dir.join("rig.toml")).unwrap();
+    let rig = RigConfig::read(&dir.join("rig.toml")).unwrap();
     assert_eq!(rig, r.rig);
 }
 

@@ -4,7 +4,7 @@
 ///
 /// `field` is the dotted path of the value as in `rig.toml`
 /// (`sensor.noise_std_lpm`, `dynamics.den[0]`, `input_disturbance.std`);
-/// the file reader (`ehvs::data::rig_file::parse_rig_file`) adds file and
+/// the file reader (`ehvs::data::rig_file`, `RigConfig::parse`) adds file and
 /// line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

@@ -3,7 +3,8 @@
 
 use ehvs::core::actuator::VoltRange;
 use ehvs::core::inverse::InversePi;
-use ehvs::data::plant_file::{encode_plant_file, parse_plant_file};
+use ehvs::data::plant_file::PlantFile;
+use ehvs::data::toml::Artefact;
 use ehvs::ident::dynamics::simulate;
 use ehvs::ident::{
     DynamicsFit, DynamicsRecord, IdentError, InitialState, identify_plant, select_nominal,
@@ -202,8 +203,8 @@ fn ten_rig_records_give_a_nominal_model() {
     assert!(w[id.nominal_index()] < 0.05, "{w:?}");
 
     let file = id.plant_file();
-    let text = encode_plant_file(&file).unwrap();
-    let back = parse_plant_file("plant.toml", &text).unwrap();
+    let text = file.encode(&[]).unwrap();
+    let back = PlantFile::parse("plant.toml", &text).unwrap();
     assert_eq!(back, file);
     assert_eq!(back.candidates.len(), 10);
 

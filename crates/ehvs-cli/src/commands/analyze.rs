@@ -11,8 +11,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use ehvs::core::inverse::InversePiParams;
 use ehvs::core::pid::{Integrator, PidGains};
-use ehvs::data::controller_file::read_controller_file;
+use ehvs::data::controller_file::ControllerFile;
+use ehvs::data::toml::Artefact;
 use ehvs::design::analysis::{SampledDataCheck, analyze, sampled_data_check_spec};
 use ehvs::design::closed_loop::{PAPER_PLANT_DEN, PAPER_PLANT_NUM};
 use ehvs::design::robust::{ModelSet, RobustCertificate, certify};
@@ -193,7 +195,7 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
     let w = a.weights.weights()?;
     let margin = a.weights.margin;
     let controller = match &a.pid {
-        Some(path) => Some(read_controller_file(path)?),
+        Some(path) => Some(ControllerFile::read(path)?),
         None => None,
     };
     let gains = match (&controller, a.kp, a.ki, a.kd) {
@@ -343,7 +345,7 @@ fn loop_gain(
             "--kv {kv} (or the controller file's k_v) needs --inverse: the loop gain is k_v over the inverse model's slope"
         );
     };
-    let params = ehvs::data::inverse_file::read_inverse_file(path)?;
+    let params = InversePiParams::read(path)?;
     let default = ehvs::sim::Scenario::section5_tracking();
     let reference = ehvs::sim::sample_reference(
         &ehvs::signal::ReferenceSpec::Signal(default.reference),

@@ -32,7 +32,7 @@ use clap::Args;
 use ehvs::core::inverse::InversePiParams;
 use ehvs::core::structure::{ControlOutput, Controller};
 use ehvs::data::csv::{ColumnSpec, read_measurement, write_csv};
-use ehvs::data::inverse_file::read_inverse_file;
+use ehvs::data::toml::Artefact;
 use ehvs::rig::{RigConfig, default_inverse};
 use ehvs::signal::min_max;
 use ehvs::sim::{ControllerSpec, Excitation, SimError, check_commands, run_experiment};
@@ -251,7 +251,7 @@ pub fn run(args: &ExperimentArgs, out: &mut Out) -> Result<()> {
         }
     }
     let inverse = match &args.inverse {
-        Some(path) => read_inverse_file(path)?,
+        Some(path) => InversePiParams::read(path)?,
         None => default_inverse(),
     };
     let run = Run {

@@ -28,9 +28,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use ehvs::core::inverse::InversePiParams;
 use ehvs::core::structure::StructureKind;
-use ehvs::data::controller_file::read_controller_file;
-use ehvs::data::inverse_file::read_inverse_file;
+use ehvs::data::controller_file::ControllerFile;
+use ehvs::data::toml::Artefact;
 use ehvs::sim::{ControllerSpec, Metrics, MetricsConfig, Scenario, Series, sample_reference};
 use ehvs_runtime::register_map::COMMAND_FULL_SCALE_V;
 use ehvs_runtime::session::SessionReport;
@@ -92,7 +93,7 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
         .input("--reference", &args.reference.reference)
         .log("--log", &args.realtime.log, args.realtime.force)
         .check()?;
-    let file = read_controller_file(&args.pid)?;
+    let file = ControllerFile::read(&args.pid)?;
     let pid_name = args.pid.display();
     let default = Scenario::section5_tracking();
     let spec = args
@@ -117,7 +118,7 @@ pub fn run(args: &RunArgs, out: &mut Out) -> Result<()> {
         );
     }
     let mut spec = ControllerSpec {
-        inverse: read_inverse_file(&args.inverse)?,
+        inverse: InversePiParams::read(&args.inverse)?,
         ..ControllerSpec::section5(StructureKind::Parallel)
     }
     .with_file(&file)

@@ -23,10 +23,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use ehvs::core::inverse::InversePiParams;
 use ehvs::core::pid::{Integrator, PidGains};
 use ehvs::core::structure::StructureKind;
-use ehvs::data::controller_file::read_controller_file;
-use ehvs::data::inverse_file::read_inverse_file;
+use ehvs::data::controller_file::ControllerFile;
+use ehvs::data::toml::Artefact;
 use ehvs::rig::{DisturbanceSpec, default_inverse};
 use ehvs::sim::{
     ControllerSpec, Metrics, MetricsConfig, RunSetup, ScenarioKind, ScenarioOverrides,
@@ -137,7 +138,7 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
         .clean_on_signals(true)
         .check()?;
     let controller = match &args.pid {
-        Some(path) => Some(read_controller_file(path)?),
+        Some(path) => Some(ControllerFile::read(path)?),
         None => None,
     };
     let file_structure = controller.as_ref().and_then(|c| c.structure);
@@ -166,7 +167,7 @@ pub fn run(args: &SimulateArgs, out: &mut Out) -> Result<()> {
     } = setup;
 
     let inverse = match &args.inverse {
-        Some(path) => read_inverse_file(path)?,
+        Some(path) => InversePiParams::read(path)?,
         None => default_inverse(),
     };
     let gains = controller.as_ref().map_or(PidGains::PAPER, |c| c.gains);

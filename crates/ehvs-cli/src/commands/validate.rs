@@ -21,8 +21,8 @@ use clap::{Args, Subcommand, ValueEnum};
 use ehvs::core::actuator::VoltRange;
 use ehvs::core::inverse::InversePiParams;
 use ehvs::data::csv::{ColumnSpec, Measurement, read_measurement};
-use ehvs::data::inverse_file::read_inverse_file;
-use ehvs::data::plant_file::read_plant_file;
+use ehvs::data::plant_file::PlantFile;
+use ehvs::data::toml::Artefact;
 use ehvs::ident::InitialState;
 use ehvs::ident::model_structure::LinearModel;
 use ehvs::ident::validate::{
@@ -174,7 +174,7 @@ struct DynamicsJson<'a> {
 }
 
 fn dynamics(a: &DynamicsArgs, out: &mut Out) -> Result<()> {
-    let file = read_plant_file(&a.plant)?;
+    let file = PlantFile::read(&a.plant)?;
     let (tf, delay_s, label): (&Tf, f64, String) = match a.model {
         Which::Nominal => (&file.plant, file.delay_s, "nominal".to_owned()),
         Which::Candidate(i) => match file.candidates.get(i) {
@@ -299,7 +299,7 @@ struct HysteresisJson<'a> {
 }
 
 fn hysteresis(a: &HysteresisArgs, out: &mut Out) -> Result<()> {
-    let params = read_inverse_file(&a.inverse)?;
+    let params = InversePiParams::read(&a.inverse)?;
     let spec = ColumnSpec::new()
         .require("v")
         .require("y")

@@ -173,8 +173,8 @@ impl Drop for Guard {
 pub fn controller_files(dir: &Path) -> (PathBuf, PathBuf) {
     let inv = dir.join("inverse.toml");
     let pid = dir.join("pid.toml");
-    ehvs::data::inverse_file::write_inverse_file(&inv, &ehvs::rig::default_inverse(), &[]).unwrap();
-    ehvs::data::pid_file::write_pid_file(&pid, &ehvs::core::pid::PidGains::PAPER, &[]).unwrap();
+    ehvs::data::toml::Artefact::write(&ehvs::rig::default_inverse(), &inv, &[]).unwrap();
+    ehvs::data::toml::Artefact::write(&ehvs::core::pid::PidGains::PAPER, &pid, &[]).unwrap();
     (inv, pid)
 }
 

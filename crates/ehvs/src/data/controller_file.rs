@@ -51,8 +51,21 @@
 //! `ts_s > 0`, `tau_f_s >= 0`, `output_min < output_max`, `anti_windup_kb`
 //! in `(0, 1]` and only with `"back-calculation"`, `kv_v_per_lpm > 0`.
 //! Every problem is one [`ArtefactError`] line naming file, line and field.
-
-use std::path::Path;
+//!
+//! Reading and writing go through [`Artefact`] (`ControllerFile::read`,
+//! `c.write(path, comment)`, …); `ehvs run`, `simulate` and `analyze`
+//! share the reader.
+//!
+//! ```
+//! use ehvs::data::controller_file::ControllerFile;
+//! use ehvs::data::toml::Artefact;
+//! let c = ControllerFile::parse("pid.toml", "[pid]\nkp = 0.011537\nki = 3.67703857\nkd = 9.18e-6\n")?;
+//! assert_eq!(c.gains.ki, 3.67703857);
+//! assert!(c.ts_s.is_none() && c.structure.is_none() && c.certificate.is_none());
+//! let e = ControllerFile::parse("c.toml", "[pid]\nkp = 1.0\nki = 1.0\nkd = 0.0\nts_s = 0.0\n").unwrap_err();
+//! assert_eq!(e.to_string(), "c.toml:5: pid.ts_s: 0 must be finite and > 0");
+//! # Ok::<(), ehvs::data::toml::ArtefactError>(())
+//! ```
 
 use ehvs_core::pid::{AntiWindup, Integrator, PidGains};
 use ehvs_core::structure::StructureKind;
@@ -443,48 +456,6 @@ impl Artefact for ControllerFile {
     }
 }
 
-/// Reads and validates a `controller.toml` (or a `pid.toml`, which is one
-/// with the defaults): [`Artefact::read`]. The reader `ehvs run`,
-/// `simulate` and `analyze` share.
-///
-/// # Errors
-/// An [`ArtefactError`] naming the file, line and field.
-pub fn read_controller_file(path: &Path) -> Result<ControllerFile, ArtefactError> {
-    ControllerFile::read(path)
-}
-
-/// [`read_controller_file`] on text in memory; `file` names it in errors.
-///
-/// # Errors
-/// As [`read_controller_file`], less I/O.
-///
-/// # Example
-/// ```
-/// use ehvs::data::controller_file::parse_controller_file;
-/// let c = parse_controller_file("pid.toml", "[pid]\nkp = 0.011537\nki = 3.67703857\nkd = 9.18e-6\n")?;
-/// assert_eq!(c.gains.ki, 3.67703857);
-/// assert!(c.ts_s.is_none() && c.structure.is_none() && c.certificate.is_none());
-/// let e = parse_controller_file("c.toml", "[pid]\nkp = 1.0\nki = 1.0\nkd = 0.0\nts_s = 0.0\n").unwrap_err();
-/// assert_eq!(e.to_string(), "c.toml:5: pid.ts_s: 0 must be finite and > 0");
-/// # Ok::<(), ehvs::data::toml::ArtefactError>(())
-/// ```
-pub fn parse_controller_file(file: &str, text: &str) -> Result<ControllerFile, ArtefactError> {
-    ControllerFile::parse(file, text)
-}
-
-/// Writes a controller file atomically ([`Artefact::write`]).
-///
-/// # Errors
-/// [`ArtefactError::Unwritable`] for a non-finite number, plus
-/// [`ArtefactError::Io`].
-pub fn write_controller_file(
-    path: &Path,
-    c: &ControllerFile,
-    comment: &[String],
-) -> Result<(), ArtefactError> {
-    c.write(path, comment)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -546,10 +517,10 @@ mod tests {
         let c = full();
         let text = c.encode(&["ehvs design pid".to_owned()]).unwrap();
         assert!(text.starts_with("# ehvs design pid\n[pid]\n"), "{text}");
-        let back = parse_controller_file("x", &text).unwrap();
+        let back = ControllerFile::parse("x", &text).unwrap();
         assert_eq!(back, c);
         let minimal = ControllerFile::from_gains(c.gains);
-        let back = parse_controller_file("x", &minimal.encode(&[]).unwrap()).unwrap();
+        let back = ControllerFile::parse("x", &minimal.encode(&[]).unwrap()).unwrap();
         assert_eq!(back, minimal);
     }
 
@@ -596,7 +567,7 @@ mod tests {
             ),
         ];
         for (text, want) in cases {
-            let got = parse_controller_file("p", &text).unwrap_err().to_string();
+            let got = ControllerFile::parse("p", &text).unwrap_err().to_string();
             assert!(got.starts_with(want), "{text:?}\n got: {got}\nwant: {want}");
             assert!(!got.contains('\n'));
         }

@@ -27,11 +27,21 @@
 //! ```
 //!
 //! Reading and writing go through [`Artefact`] (`InversePiParams::read`,
-//! `params.write(path, comment)`, …); the functions below are shorthands
-//! for it. Floats are written in shortest round-trip form, so reading a
-//! written file gives the same bits.
-
-use std::path::Path;
+//! `params.write(path, comment)`, …). Floats are written in shortest
+//! round-trip form, so reading a written file gives the same bits.
+//!
+//! ```
+//! use ehvs::core::inverse::InversePiParams;
+//! use ehvs::data::toml::Artefact;
+//! let text = "[inverse]\nn = 2\nc_v = 10\nc_y = 10.0\na_l = [0.5, 0.25, 0, 0]\n\
+//!             a_r = [0.4, 0.5, 0.2, -0.1]\nb_q = 0.1\nc_g = [1.0, 0.5, 0.0]\n";
+//! let p = InversePiParams::parse("inverse.toml", text)?;
+//! assert_eq!(p.n, 2);
+//! let bad = text.replace("c_y = 10.0", "c_y = -1");
+//! let e = InversePiParams::parse("inverse.toml", &bad).unwrap_err();
+//! assert_eq!(e.to_string(), "inverse.toml:4: inverse.c_y: -1 must be > 0");
+//! # Ok::<(), ehvs::data::toml::ArtefactError>(())
+//! ```
 
 use ehvs_core::inverse::{InverseError, InversePiParams, MAX_PLAYS, ParamField};
 use serde::{Deserialize, Serialize};
@@ -145,36 +155,6 @@ impl Artefact for InversePiParams {
     }
 }
 
-/// Reads and validates an inverse-model file: [`Artefact::read`].
-///
-/// # Errors
-/// An [`ArtefactError`] naming the file, line and field.
-pub fn read_inverse_file(path: &Path) -> Result<InversePiParams, ArtefactError> {
-    InversePiParams::read(path)
-}
-
-/// [`read_inverse_file`] on text in memory ([`Artefact::parse`]); `file`
-/// names it in errors.
-///
-/// # Errors
-/// As [`read_inverse_file`], less I/O.
-///
-/// # Example
-/// ```
-/// use ehvs::data::inverse_file::parse_inverse_file;
-/// let text = "[inverse]\nn = 2\nc_v = 10\nc_y = 10.0\na_l = [0.5, 0.25, 0, 0]\n\
-///             a_r = [0.4, 0.5, 0.2, -0.1]\nb_q = 0.1\nc_g = [1.0, 0.5, 0.0]\n";
-/// let p = parse_inverse_file("inverse.toml", text)?;
-/// assert_eq!(p.n, 2);
-/// let bad = text.replace("c_y = 10.0", "c_y = -1");
-/// let e = parse_inverse_file("inverse.toml", &bad).unwrap_err();
-/// assert_eq!(e.to_string(), "inverse.toml:4: inverse.c_y: -1 must be > 0");
-/// # Ok::<(), ehvs::data::plant_file::ArtefactError>(())
-/// ```
-pub fn parse_inverse_file(file: &str, text: &str) -> Result<InversePiParams, ArtefactError> {
-    InversePiParams::parse(file, text)
-}
-
 /// The dotted key of a validation error (`inverse.c_y`, `inverse.a_l[1]`).
 fn field_of(e: &InverseError) -> String {
     e.field()
@@ -228,32 +208,6 @@ fn parse_error_with_key(file: &str, text: &str, e: &toml::de::Error) -> Artefact
     }
 }
 
-/// The TOML text of an inverse-model file ([`Artefact::encode`]):
-/// `comment` lines (each prefixed `# `, if any), then the `[inverse]`
-/// table with every float in shortest round-trip form.
-///
-/// # Errors
-/// [`ArtefactError::Unwritable`] if the parameters do not validate (a file
-/// that could not be read back is never written).
-pub fn encode_inverse_file(
-    params: &InversePiParams,
-    comment: &[String],
-) -> Result<String, ArtefactError> {
-    params.encode(comment)
-}
-
-/// Writes an inverse-model file atomically ([`Artefact::write`]).
-///
-/// # Errors
-/// As [`encode_inverse_file`], plus [`ArtefactError::Io`].
-pub fn write_inverse_file(
-    path: &Path,
-    params: &InversePiParams,
-    comment: &[String],
-) -> Result<(), ArtefactError> {
-    params.write(path, comment)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -270,7 +224,7 @@ c_g = [13.204966, -0.866600, -0.000001]
 
     #[test]
     fn reads_the_issue_example() {
-        let p = parse_inverse_file("inverse.toml", PAPER).unwrap();
+        let p = InversePiParams::parse("inverse.toml", PAPER).unwrap();
         assert_eq!(p, InversePiParams::paper());
     }
 
@@ -279,19 +233,21 @@ c_g = [13.204966, -0.866600, -0.000001]
         let mut p = InversePiParams::paper();
         p.a_l[0] = 0.1 + 0.2; // 0.30000000000000004
         p.c_g[2] = -1.234_567_890_123_456_7e-300;
-        let text = encode_inverse_file(&p, &["identified by CNT-PSO, seed 42".to_owned()]).unwrap();
+        let text = p
+            .encode(&["identified by CNT-PSO, seed 42".to_owned()])
+            .unwrap();
         assert!(
             text.starts_with("# identified by CNT-PSO, seed 42\n[inverse]\n"),
             "{text}"
         );
-        let q = parse_inverse_file("x.toml", &text).unwrap();
+        let q = InversePiParams::parse("x.toml", &text).unwrap();
         assert_eq!(q.a_l[0].to_bits(), p.a_l[0].to_bits());
         assert_eq!(q.c_g[2].to_bits(), p.c_g[2].to_bits());
         assert_eq!(q, p);
     }
 
     fn err(text: &str) -> String {
-        parse_inverse_file("inverse.toml", text)
+        InversePiParams::parse("inverse.toml", text)
             .unwrap_err()
             .to_string()
     }
@@ -406,7 +362,7 @@ c_g = [13.204966, -0.866600, -0.000001]
             c_v: -1.0,
             ..InversePiParams::paper()
         };
-        let e = encode_inverse_file(&p, &[]).unwrap_err().to_string();
+        let e = p.encode(&[]).unwrap_err().to_string();
         assert_eq!(e, "<toml>: cannot write inverse.c_v: -1 must be > 0");
     }
 
@@ -415,9 +371,12 @@ c_g = [13.204966, -0.866600, -0.000001]
         let dir = std::env::temp_dir().join(format!("ehvs-inverse-file-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("inverse.toml");
-        write_inverse_file(&path, &InversePiParams::paper(), &[]).unwrap();
-        assert_eq!(read_inverse_file(&path).unwrap(), InversePiParams::paper());
-        let e = read_inverse_file(&dir.join("missing.toml"))
+        InversePiParams::paper().write(&path, &[]).unwrap();
+        assert_eq!(
+            InversePiParams::read(&path).unwrap(),
+            InversePiParams::paper()
+        );
+        let e = InversePiParams::read(&dir.join("missing.toml"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("missing.toml"), "{e}");

@@ -15,10 +15,17 @@
 //! table. Errors are one [`ArtefactError`] line naming file, line and field.
 //!
 //! Reading and writing go through [`Artefact`] (`PidGains::read`,
-//! `gains.write(path, comment)`, …); the functions below are shorthands
-//! for it.
-
-use std::path::Path;
+//! `gains.write(path, comment)`, …).
+//!
+//! ```
+//! use ehvs::core::pid::PidGains;
+//! use ehvs::data::toml::Artefact;
+//! let g = PidGains::parse("pid.toml", "[pid]\nkp = 0.011537\nki = 3.67703857\nkd = 9.18e-6\n")?;
+//! assert_eq!(g.ki, 3.67703857);
+//! let e = PidGains::parse("pid.toml", "[pid]\nkp = 1.0\nki = inf\nkd = 0.0\n").unwrap_err();
+//! assert_eq!(e.to_string(), "pid.toml:3: pid.ki: inf is not a finite number");
+//! # Ok::<(), ehvs::data::toml::ArtefactError>(())
+//! ```
 
 use ehvs_core::pid::PidGains;
 use serde::Serialize;
@@ -73,55 +80,6 @@ impl Artefact for PidGains {
     }
 }
 
-/// Reads and validates a `pid.toml`: [`Artefact::read`].
-///
-/// # Errors
-/// An [`ArtefactError`] naming the file, line and field.
-pub fn read_pid_file(path: &Path) -> Result<PidGains, ArtefactError> {
-    PidGains::read(path)
-}
-
-/// [`read_pid_file`] on text in memory ([`Artefact::parse`]); `file` names
-/// it in errors.
-///
-/// # Errors
-/// As [`read_pid_file`], less I/O.
-///
-/// # Example
-/// ```
-/// use ehvs::data::pid_file::parse_pid_file;
-/// let g = parse_pid_file("pid.toml", "[pid]\nkp = 0.011537\nki = 3.67703857\nkd = 9.18e-6\n")?;
-/// assert_eq!(g.ki, 3.67703857);
-/// let e = parse_pid_file("pid.toml", "[pid]\nkp = 1.0\nki = inf\nkd = 0.0\n").unwrap_err();
-/// assert_eq!(e.to_string(), "pid.toml:3: pid.ki: inf is not a finite number");
-/// # Ok::<(), ehvs::data::plant_file::ArtefactError>(())
-/// ```
-pub fn parse_pid_file(file: &str, text: &str) -> Result<PidGains, ArtefactError> {
-    PidGains::parse(file, text)
-}
-
-/// The TOML text of a PID file ([`Artefact::encode`]): `comment` lines
-/// (each prefixed `# `, if any), then the `[pid]` table with the gains in
-/// shortest round-trip form.
-///
-/// # Errors
-/// [`ArtefactError::Unwritable`] for a non-finite gain.
-pub fn encode_pid_file(gains: &PidGains, comment: &[String]) -> Result<String, ArtefactError> {
-    gains.encode(comment)
-}
-
-/// Writes a PID file atomically ([`Artefact::write`]).
-///
-/// # Errors
-/// As [`encode_pid_file`], plus [`ArtefactError::Io`].
-pub fn write_pid_file(
-    path: &Path,
-    gains: &PidGains,
-    comment: &[String],
-) -> Result<(), ArtefactError> {
-    gains.write(path, comment)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,16 +91,14 @@ mod tests {
             ki: 3.677_182_899_126_162_6,
             kd: 9.252_249_999e-6,
         };
-        let text = encode_pid_file(
-            &g,
-            &["ehvs design pid".to_owned(), "seed 1\nfeasible".to_owned()],
-        )
-        .unwrap();
+        let text = g
+            .encode(&["ehvs design pid".to_owned(), "seed 1\nfeasible".to_owned()])
+            .unwrap();
         assert!(
             text.starts_with("# ehvs design pid\n# seed 1\n# feasible\n[pid]\n"),
             "{text}"
         );
-        let back = parse_pid_file("x", &text).unwrap();
+        let back = PidGains::parse("x", &text).unwrap();
         assert_eq!(back.kp.to_bits(), g.kp.to_bits());
         assert_eq!(back.ki.to_bits(), g.ki.to_bits());
         assert_eq!(back.kd.to_bits(), g.kd.to_bits());
@@ -167,7 +123,7 @@ mod tests {
             ("[gains]\nkp = 1.0\n", "p:1: unknown field `gains`"),
         ];
         for (text, want) in cases {
-            let got = parse_pid_file("p", text).unwrap_err().to_string();
+            let got = PidGains::parse("p", text).unwrap_err().to_string();
             assert!(got.starts_with(want), "{text:?}\n got: {got}\nwant: {want}");
             assert!(!got.contains('\n'));
         }
@@ -176,6 +132,6 @@ mod tests {
             ki: 0.0,
             kd: 0.0,
         };
-        assert!(encode_pid_file(&g, &[]).is_err());
+        assert!(g.encode(&[]).is_err());
     }
 }

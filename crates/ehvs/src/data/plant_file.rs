@@ -31,10 +31,17 @@
 //!
 //! Reading and writing go through [`Artefact`] (`PlantFile::read`,
 //! `file.write(path, comment)`, …), which, as for the other artefacts,
-//! puts the `comment` lines (the provenance) above the tables; the
-//! functions below are shorthands for it, without a comment.
-
-use std::path::Path;
+//! puts the `comment` lines (the provenance) above the tables.
+//!
+//! ```
+//! use ehvs::data::plant_file::PlantFile;
+//! use ehvs::data::toml::Artefact;
+//! let f = PlantFile::parse("plant.toml", "[plant]\nnum = [21.62076, 14.488049]\nden = [1.0, 22.163734, 13.738445]\n")?;
+//! assert_eq!(f.plant.order(), 2);
+//! let e = PlantFile::parse("plant.toml", "[plant]\nnum = [1.0]\nden = [0.0, 1.0]\n").unwrap_err();
+//! assert_eq!(e.to_string(), "plant.toml:3: plant.den: leading coefficient is 0 (the first entry is the highest power of s)");
+//! # Ok::<(), ehvs::data::toml::ArtefactError>(())
+//! ```
 
 use ehvs_lti::Tf;
 use serde::{Deserialize, Serialize};
@@ -230,33 +237,6 @@ impl Artefact for PlantFile {
     }
 }
 
-/// Reads and validates a `plant.toml`: [`Artefact::read`].
-///
-/// # Errors
-/// An [`ArtefactError`] naming the file, line and field.
-pub fn read_plant_file(path: &Path) -> Result<PlantFile, ArtefactError> {
-    PlantFile::read(path)
-}
-
-/// [`read_plant_file`] on text in memory ([`Artefact::parse`]); `file`
-/// names it in errors.
-///
-/// # Errors
-/// As [`read_plant_file`], less I/O.
-///
-/// # Example
-/// ```
-/// use ehvs::data::plant_file::parse_plant_file;
-/// let f = parse_plant_file("plant.toml", "[plant]\nnum = [21.62076, 14.488049]\nden = [1.0, 22.163734, 13.738445]\n")?;
-/// assert_eq!(f.plant.order(), 2);
-/// let e = parse_plant_file("plant.toml", "[plant]\nnum = [1.0]\nden = [0.0, 1.0]\n").unwrap_err();
-/// assert_eq!(e.to_string(), "plant.toml:3: plant.den: leading coefficient is 0 (the first entry is the highest power of s)");
-/// # Ok::<(), ehvs::data::plant_file::ArtefactError>(())
-/// ```
-pub fn parse_plant_file(file: &str, text: &str) -> Result<PlantFile, ArtefactError> {
-    PlantFile::parse(file, text)
-}
-
 /// The optional `delay_s` of table `table`: 0 when absent, else finite
 /// and `>= 0`.
 fn to_delay(
@@ -337,24 +317,6 @@ fn to_tf(
     Tf::new(n.clone(), d.clone()).map_err(|e| invalid("den", den.span(), e.to_string()))
 }
 
-/// The TOML text of a plant file, without a comment
-/// ([`Artefact::encode`]; coefficients in shortest round-trip form).
-///
-/// # Errors
-/// [`ArtefactError::Unwritable`] for a discrete-time plant or a non-finite
-/// objective.
-pub fn encode_plant_file(f: &PlantFile) -> Result<String, ArtefactError> {
-    f.encode(&[])
-}
-
-/// Writes a plant file atomically, without a comment ([`Artefact::write`]).
-///
-/// # Errors
-/// As [`encode_plant_file`], plus [`ArtefactError::Io`].
-pub fn write_plant_file(path: &Path, f: &PlantFile) -> Result<(), ArtefactError> {
-    f.write(path, &[])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -364,7 +326,7 @@ mod tests {
 
     #[test]
     fn reads_the_paper_plant() {
-        let f = parse_plant_file("p.toml", PAPER).unwrap();
+        let f = PlantFile::parse("p.toml", PAPER).unwrap();
         assert_eq!(f.plant.num().coeffs(), &[21.620760, 14.488049]);
         assert_eq!(f.plant.den().coeffs(), &[1.0, 22.163734, 13.738445]);
         assert!(f.candidates.is_empty());
@@ -379,25 +341,25 @@ mod tests {
             delay_s: 0.0,
             objective: 2.5e-3,
         });
-        let text = encode_plant_file(&f).unwrap();
-        assert_eq!(parse_plant_file("x", &text).unwrap(), f);
+        let text = f.encode(&[]).unwrap();
+        assert_eq!(PlantFile::parse("x", &text).unwrap(), f);
         assert!(text.contains("[[candidates]]"));
         // No delay, no key: files from before `delay_s` round-trip unchanged.
         assert!(!text.contains("delay_s"), "{text}");
         f.delay_s = 0.03;
         f.candidates[0].delay_s = 0.002;
-        let text = encode_plant_file(&f).unwrap();
-        assert_eq!(parse_plant_file("x", &text).unwrap(), f);
+        let text = f.encode(&[]).unwrap();
+        assert_eq!(PlantFile::parse("x", &text).unwrap(), f);
         assert_eq!(text.matches("delay_s").count(), 2, "{text}");
     }
 
     #[test]
     fn reads_delays_and_rejects_bad_ones() {
-        let f = parse_plant_file("p", &format!("{PAPER}delay_s = 0.05\n")).unwrap();
+        let f = PlantFile::parse("p", &format!("{PAPER}delay_s = 0.05\n")).unwrap();
         assert!((f.delay_s - 0.05).abs() < 1e-15);
-        assert!((parse_plant_file("p", PAPER).unwrap().delay_s).abs() < f64::MIN_POSITIVE);
+        assert!((PlantFile::parse("p", PAPER).unwrap().delay_s).abs() < f64::MIN_POSITIVE);
         for (bad, line) in [("-0.1", 4), ("nan", 4), ("inf", 4)] {
-            let e = parse_plant_file("p.toml", &format!("{PAPER}delay_s = {bad}\n"))
+            let e = PlantFile::parse("p.toml", &format!("{PAPER}delay_s = {bad}\n"))
                 .unwrap_err()
                 .to_string();
             assert!(
@@ -405,9 +367,9 @@ mod tests {
                 "{e}"
             );
         }
-        let mut f = parse_plant_file("p", PAPER).unwrap();
+        let mut f = PlantFile::parse("p", PAPER).unwrap();
         f.delay_s = -1.0;
-        assert!(encode_plant_file(&f).is_err());
+        assert!(f.encode(&[]).is_err());
     }
 
     #[test]
@@ -440,7 +402,7 @@ mod tests {
             ),
         ];
         for (text, want) in cases {
-            let got = parse_plant_file("p.toml", text).unwrap_err().to_string();
+            let got = PlantFile::parse("p.toml", text).unwrap_err().to_string();
             assert!(got.starts_with(want), "{text:?}\n got: {got}\nwant: {want}");
             assert!(!got.contains('\n'), "{got}");
         }
@@ -451,11 +413,12 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("ehvs-plant-file-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("plant.toml");
-        let f = parse_plant_file("p", PAPER).unwrap();
-        write_plant_file(&p, &f).unwrap();
-        assert_eq!(read_plant_file(&p).unwrap(), f);
+        let f = PlantFile::parse("p", PAPER).unwrap();
+        f.write(&p, &[]).unwrap();
+        assert_eq!(PlantFile::read(&p).unwrap(), f);
         std::fs::remove_dir_all(&dir).unwrap();
-        let missing = read_plant_file(Path::new("/nonexistent-ehvs/plant.toml")).unwrap_err();
+        let missing =
+            PlantFile::read(std::path::Path::new("/nonexistent-ehvs/plant.toml")).unwrap_err();
         assert!(
             missing
                 .to_string()

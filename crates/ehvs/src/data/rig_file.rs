@@ -14,12 +14,20 @@
 //!
 //! (A field left at its default has no line; an error about it names the
 //! line of its table, or none.) Reading and writing go through
-//! [`Artefact`] (`RigConfig::read`, `config.write(path, comment)`, …); the
-//! functions below are shorthands for it. Floats are written in shortest
-//! round-trip form, so reading a written file gives the same
-//! configuration.
-
-use std::path::Path;
+//! [`Artefact`] (`RigConfig::read`, `config.write(path, comment)`, …).
+//! Floats are written in shortest round-trip form, so reading a written
+//! file gives the same configuration.
+//!
+//! ```
+//! use ehvs::data::toml::Artefact;
+//! use ehvs::rig::RigConfig;
+//! let rig = RigConfig::parse("rig.toml", "[sensor]\nnoise_std_lpm = 0.02\n")?;
+//! assert_eq!(rig.sensor.noise_std_lpm, 0.02);
+//! assert_eq!(rig.ts_s, 0.1); // the default
+//! let e = RigConfig::parse("rig.toml", "ts_s = 0.1\n[sensor]\nnoise_std_lpm = -1\n").unwrap_err();
+//! assert_eq!(e.to_string(), "rig.toml:3: sensor.noise_std_lpm: -1: must be finite and >= 0");
+//! # Ok::<(), ehvs::data::toml::ArtefactError>(())
+//! ```
 
 use serde::Serialize;
 use toml::de::{DeTable, DeValue};
@@ -59,34 +67,6 @@ impl Artefact for RigConfig {
     }
 }
 
-/// Reads and validates a `rig.toml`: [`Artefact::read`].
-///
-/// # Errors
-/// An [`ArtefactError`] naming the file, line and field.
-pub fn read_rig_file(path: &Path) -> Result<RigConfig, ArtefactError> {
-    RigConfig::read(path)
-}
-
-/// [`read_rig_file`] on text in memory ([`Artefact::parse`]); `file` names
-/// it in errors.
-///
-/// # Errors
-/// As [`read_rig_file`], less I/O.
-///
-/// # Example
-/// ```
-/// use ehvs::data::rig_file::parse_rig_file;
-/// let rig = parse_rig_file("rig.toml", "[sensor]\nnoise_std_lpm = 0.02\n")?;
-/// assert_eq!(rig.sensor.noise_std_lpm, 0.02);
-/// assert_eq!(rig.ts_s, 0.1); // the default
-/// let e = parse_rig_file("rig.toml", "ts_s = 0.1\n[sensor]\nnoise_std_lpm = -1\n").unwrap_err();
-/// assert_eq!(e.to_string(), "rig.toml:3: sensor.noise_std_lpm: -1: must be finite and >= 0");
-/// # Ok::<(), ehvs::data::plant_file::ArtefactError>(())
-/// ```
-pub fn parse_rig_file(file: &str, text: &str) -> Result<RigConfig, ArtefactError> {
-    RigConfig::parse(file, text)
-}
-
 /// Byte offset of the dotted field `a.b[i].c` in the document, or of the
 /// deepest part of it that is in the document (its table, for a key left
 /// at its default); `None` if not even the first part is.
@@ -117,28 +97,6 @@ fn field_offset(text: &str, field: &str) -> Option<usize> {
     found
 }
 
-/// The TOML text of a rig file ([`Artefact::encode`]): `comment` lines
-/// (each prefixed `# `), then every table with every value (defaults
-/// included).
-///
-/// # Errors
-/// [`ArtefactError::Unwritable`] if the configuration does not validate.
-pub fn encode_rig_file(config: &RigConfig, comment: &[String]) -> Result<String, ArtefactError> {
-    config.encode(comment)
-}
-
-/// Writes a rig file atomically ([`Artefact::write`]).
-///
-/// # Errors
-/// As [`encode_rig_file`], plus [`ArtefactError::Io`].
-pub fn write_rig_file(
-    path: &Path,
-    config: &RigConfig,
-    comment: &[String],
-) -> Result<(), ArtefactError> {
-    config.write(path, comment)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,7 +104,7 @@ mod tests {
 
     #[test]
     fn empty_file_is_the_default_rig() {
-        assert_eq!(parse_rig_file("r", "").unwrap(), RigConfig::default());
+        assert_eq!(RigConfig::parse("r", "").unwrap(), RigConfig::default());
     }
 
     #[test]
@@ -159,9 +117,9 @@ mod tests {
             std: 0.1,
             cutoff_hz: 2.0,
         };
-        let text = encode_rig_file(&c, &["ehvs demo".to_owned()]).unwrap();
+        let text = c.encode(&["ehvs demo".to_owned()]).unwrap();
         assert!(text.starts_with("# ehvs demo\nts_s = 0.1\n"), "{text}");
-        assert_eq!(parse_rig_file("r", &text).unwrap(), c);
+        assert_eq!(RigConfig::parse("r", &text).unwrap(), c);
     }
 
     #[test]
@@ -199,7 +157,7 @@ mod tests {
             ),
         ];
         for (text, want) in cases {
-            let got = parse_rig_file("r", text).unwrap_err().to_string();
+            let got = RigConfig::parse("r", text).unwrap_err().to_string();
             assert!(got.starts_with(want), "{text:?}\n got: {got}\nwant: {want}");
             assert!(!got.contains('\n'), "{got}");
         }

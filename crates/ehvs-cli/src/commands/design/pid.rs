@@ -14,9 +14,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use ehvs::core::structure::StructureKind;
-use ehvs::data::controller_file::{
-    Certificate, CertifiedModel, ControllerFile, StructureSpec, write_controller_file,
-};
+use ehvs::data::controller_file::{Certificate, CertifiedModel, ControllerFile, StructureSpec};
+use ehvs::data::toml::Artefact;
 use ehvs::design::analysis::{LoopAnalysis, analyze};
 use ehvs::design::check::NormAt;
 use ehvs::design::cutoff_scan::{CutoffPoint, default_candidates, nearest_feasible, scan_cutoffs};
@@ -407,7 +406,7 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
             ),
         ];
         let cert = certify(&ModelSet::nominal(plant.clone()), &r.gains, &w, margin)?;
-        write_controller_file(path, &controller_file(a, &cert, None, &w, margin), &comment)?;
+        controller_file(a, &cert, None, &w, margin).write(path, &comment)?;
         if !a.json {
             outln!(out, "wrote {}", path.display());
         }
@@ -593,7 +592,7 @@ fn run_robust(a: &PidArgs, out: &mut Out) -> Result<()> {
                 r.seed
             ),
         ];
-        write_controller_file(path, &controller_file(a, c, spec, &w, margin), &comment)?;
+        controller_file(a, c, spec, &w, margin).write(path, &comment)?;
         if !a.json {
             outln!(out, "wrote {}", path.display());
         }

@@ -16,8 +16,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use ehvs::data::csv::{Measurement, read_measurement};
-use ehvs::data::plant_file::write_plant_file;
 use ehvs::data::plant_file::{PlantCandidate, PlantFile};
+use ehvs::data::toml::Artefact;
 use ehvs::ident::model_structure::{
     DEFAULT_MARGIN_PERCENT, IoRecord, ModelStructure, StructureSelection, cross_validate,
 };
@@ -182,7 +182,7 @@ pub fn run(a: &DynamicsArgs, out: &mut Out) -> Result<()> {
         let names: Vec<_> = a.data.iter().map(|p| p.display().to_string()).collect();
         format!("identification from --data {} failed", names.join(" "))
     })?;
-    write_plant_file(&a.out, &id.plant_file())?;
+    id.plant_file().write(&a.out, &[])?;
     if a.json {
         out.json(&DynamicsJson::new(&id, &a.data, &a.out), Layout::Line)
     } else {
@@ -529,7 +529,7 @@ fn run_structure(a: &DynamicsArgs, x0: InitialState, out: &mut Out) -> Result<()
             })
             .collect(),
     };
-    write_plant_file(&a.out, &file)?;
+    file.write(&a.out, &[])?;
     let seconds = start.elapsed().as_secs_f64();
     if a.json {
         let doc = StructureJson {

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use ehvs::core::inverse::InversePiParams;
 use ehvs::data::csv::{Measurement, read_measurement};
-use ehvs::data::inverse_file::write_inverse_file;
+use ehvs::data::toml::Artefact;
 use ehvs::ident::compress::{
     CompressOptions, DEFAULT_RESOLUTION_LPM, DEFAULT_RESOLUTION_V, estimate_noise_std,
 };
@@ -176,7 +176,7 @@ pub fn run(a: &HysteresisArgs, out: &mut Out) -> Result<()> {
         ),
         "normalised: g0 + sum g_j = 1 (the scale redundancy), a2 > 0".to_owned(),
     ];
-    write_inverse_file(&a.out, &result.params, &comment)?;
+    result.params.write(&a.out, &comment)?;
 
     if a.json {
         out.json(
