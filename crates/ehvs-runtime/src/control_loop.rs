@@ -15,7 +15,7 @@
 //! Only [`run_loop`] runs the loop (argmin's executor); what happens to each
 //! cycle's [`CycleRecord`] is an observer's business ([`CycleObserver`]):
 //! [`crate::log::CsvLog`] writes it, [`crate::tracking::TrackingRecorder`]
-//! keeps what the tracking metrics need.
+//! keeps what the tracking metrics need, [`Records`] keeps every record.
 //!
 //! # Faults
 //! A read or write that fails, times out (the backend's timeout is below P)
@@ -270,6 +270,19 @@ pub struct NoObserver;
 
 impl CycleObserver for NoObserver {
     fn observe(&mut self, _record: &CycleRecord) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// An observer that keeps every record, in order (for checks on a whole
+/// run: conformance, tests; a long run is better logged by
+/// [`crate::log::CsvLog`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Records(pub Vec<CycleRecord>);
+
+impl CycleObserver for Records {
+    fn observe(&mut self, record: &CycleRecord) -> std::io::Result<()> {
+        self.0.push(record.clone());
         Ok(())
     }
 }
