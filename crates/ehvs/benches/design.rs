@@ -42,53 +42,9 @@ use ehvs::design::tuning::{TuningOptions, tune_pid};
 use ehvs::design::weights::Weights;
 use ehvs::lti::{SupOptions, Tf, weighted_sampled_sup};
 
-/// The demo's model set (`ehvs demo`, master seed 1), duplicates dropped.
-fn demo_set(spec: Option<SampledSpec>) -> ModelSet {
-    const M: [([f64; 2], [f64; 3]); 10] = [
-        (
-            [20.78546990492194, 10.61009678269729],
-            [1.0, 21.94562971036534, 10.691542840311003],
-        ),
-        (
-            [20.7730158738471, 9.105238457244598],
-            [1.0, 21.899978670194024, 9.172425275187711],
-        ),
-        (
-            [20.879612591548376, 8.826707869179112],
-            [1.0, 21.978467055783035, 8.888538984666516],
-        ),
-        (
-            [20.907439551550144, 15.945366044323144],
-            [1.0, 22.46541631241653, 16.086768736686487],
-        ),
-        (
-            [20.692965704246255, 11.502067479192],
-            [1.0, 21.952419008183018, 11.601457184567241],
-        ),
-        (
-            [20.704415813615277, 12.095572008048798],
-            [1.0, 21.941683979627367, 12.178949211501216],
-        ),
-        (
-            [20.89437174555856, 12.513044386146305],
-            [1.0, 22.273112977523002, 12.618836700087387],
-        ),
-        (
-            [20.948121115118784, 22.368783191445026],
-            [1.0, 22.80219475838304, 22.53865288603386],
-        ),
-        (
-            [20.72023169242632, 14.873894742666927],
-            [1.0, 22.132319890527654, 14.999092479077678],
-        ),
-        (
-            [20.87921062015753, 14.518908661679006],
-            [1.0, 22.278977473231947, 14.631474844475978],
-        ),
-    ];
-    let tf: Vec<Tf> = M.iter().map(|(n, d)| Tf::new(*n, *d).unwrap()).collect();
-    ModelSet::with_candidates(tf[0].clone(), &tf[1..]).with_sampled(spec)
-}
+#[path = "../tests/demo_set/mod.rs"]
+mod demo_set;
+use demo_set::demo_set;
 
 fn benches(c: &mut Criterion) {
     let p = paper_plant();
@@ -134,7 +90,7 @@ fn benches(c: &mut Criterion) {
     // Issue 14, items 2-3: the demo's 10-model set (robust + sampled at
     // 0.05 s, feasible), and the full design of an infeasible spec (the
     // paper's at 0.1 s: decay search, min-max, W_S scaling, sample times).
-    let demo = demo_set(Some(SampledSpec::new(0.05)));
+    let demo = demo_set(Some(0.05));
     let ro = RobustOptions::default();
     let mut g = c.benchmark_group("robust");
     g.sample_size(10);

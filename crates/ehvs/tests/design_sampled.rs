@@ -20,32 +20,8 @@ use ehvs::design::sampled::{
 use ehvs::design::weights::{WeightBounds, Weights};
 use ehvs::lti::{SchurStability, SupOptions, SupStop, Tf};
 
-#[allow(dead_code)]
-struct SampledRef {
-    name: &'static str,
-    num: &'static [f64],
-    den: &'static [f64],
-    gains: [f64; 3],
-    ts_s: f64,
-    tau_f_s: Option<f64>,
-    integrator: &'static str,
-    delay_samples: u32,
-    loop_gain: f64,
-    cutoff_hz: f64,
-    bounds: [f64; 4],
-    ws_s: f64,
-    ws_s_peak_rad_s: f64,
-    wt_t: f64,
-    wt_t_peak_rad_s: f64,
-    max_pole_abs: f64,
-    max_pole_ln_over_ts: f64,
-}
-
-#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
-mod refs {
-    use super::SampledRef;
-    include!("refs/sampled_refs.rs");
-}
+mod refs;
+use refs::SampledRef;
 
 /// The accuracy goal of issue 14: certified to 1e-9 relative.
 const REL: f64 = 1e-9;
