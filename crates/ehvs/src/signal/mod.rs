@@ -185,16 +185,13 @@ fn check_positive(
     field: &'static str,
     value: f64,
 ) -> Result<(), SignalError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(SignalError::InvalidParameter {
-            signal,
-            field,
-            value,
-            requirement: "finite and > 0",
-        })
-    }
+    require(
+        value.is_finite() && value > 0.0,
+        signal,
+        field,
+        value,
+        "finite and > 0",
+    )
 }
 
 fn check_non_negative(
@@ -202,27 +199,36 @@ fn check_non_negative(
     field: &'static str,
     value: f64,
 ) -> Result<(), SignalError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(SignalError::InvalidParameter {
-            signal,
-            field,
-            value,
-            requirement: "finite and >= 0",
-        })
-    }
+    require(
+        value.is_finite() && value >= 0.0,
+        signal,
+        field,
+        value,
+        "finite and >= 0",
+    )
 }
 
 fn check_finite(signal: &'static str, field: &'static str, value: f64) -> Result<(), SignalError> {
-    if value.is_finite() {
+    require(value.is_finite(), signal, field, value, "finite")
+}
+
+/// `Ok` if `ok`, else the one invalid-parameter error naming the signal,
+/// the field, the value and `requirement`.
+fn require(
+    ok: bool,
+    signal: &'static str,
+    field: &'static str,
+    value: f64,
+    requirement: &'static str,
+) -> Result<(), SignalError> {
+    if ok {
         Ok(())
     } else {
         Err(SignalError::InvalidParameter {
             signal,
             field,
             value,
-            requirement: "finite",
+            requirement,
         })
     }
 }
