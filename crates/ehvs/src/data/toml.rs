@@ -1,11 +1,11 @@
 //! What every TOML artefact (`inverse.toml`, `plant.toml`, `pid.toml`,
-//! `rig.toml`) shares: the [`Artefact`] trait (read, parse, encode, write),
+//! `controller.toml`, `rig.toml`) shares: the [`Artefact`] trait (read, parse, encode, write),
 //! its one-line error naming file, line and key, and the conversion of the
 //! TOML reader's errors.
 //!
 //! A type says how its file is parsed and checked ([`Artefact::parse`],
 //! [`Artefact::check_writable`], [`Artefact::document`]); the trait does
-//! the rest once for all four: reading with the file named in the error,
+//! the rest once for all of them: reading with the file named in the error,
 //! the `# ` comment header, encoding, and atomic writing.
 //!
 //! ```
@@ -30,8 +30,9 @@ const IN_MEMORY: &str = "<toml>";
 /// A value held in one TOML file of its own: `inverse.toml`
 /// ([`InversePiParams`](ehvs_core::inverse::InversePiParams)),
 /// `plant.toml` ([`PlantFile`](super::plant_file::PlantFile)), `pid.toml`
-/// ([`PidGains`](ehvs_core::pid::PidGains)) and `rig.toml`
-/// ([`RigConfig`](crate::rig::RigConfig)).
+/// ([`PidGains`](ehvs_core::pid::PidGains)), `controller.toml`
+/// ([`ControllerFile`](super::controller_file::ControllerFile)) and
+/// `rig.toml` ([`RigConfig`](crate::rig::RigConfig)).
 ///
 /// Readers reject unknown keys (`#[serde(deny_unknown_fields)]`) and wrong
 /// lengths; writers refuse a value that would not read back, and write
