@@ -38,6 +38,7 @@ use std::f64::consts::PI;
 
 use super::DesignError;
 use super::spectrum::AmplitudeSpectrum;
+use super::sweep::golden_section;
 
 /// Default share of the harmonic power the dominant harmonics must hold.
 pub const DEFAULT_POWER_SHARE: f64 = 0.9;
@@ -157,26 +158,7 @@ pub fn estimate_fundamental(x: &[f64], ts_s: f64) -> Result<Option<f64>, DesignE
     let df = spectrum.df_hz();
     let lo = (k as f64 - 1.0).max(0.5) * df;
     let hi = (k as f64 + 1.0).min(spectrum.amplitude.len() as f64 - 1.0) * df;
-    const INV_PHI: f64 = 0.618_033_988_749_894_8;
-    let (mut a, mut b) = (lo, hi);
-    let mut c = b - INV_PHI * (b - a);
-    let mut d = a + INV_PHI * (b - a);
-    let (mut fc, mut fd) = (explained(c), explained(d));
-    for _ in 0..80 {
-        if fc >= fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - INV_PHI * (b - a);
-            fc = explained(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + INV_PHI * (b - a);
-            fd = explained(d);
-        }
-    }
+    let (a, b) = golden_section(explained, lo, hi, f64::NEG_INFINITY, 80).bracket;
     Ok(Some(0.5 * (a + b)))
 }
 

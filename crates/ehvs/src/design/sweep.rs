@@ -56,15 +56,38 @@ pub fn golden_max(
     rel_tol: f64,
     max_iter: usize,
 ) -> (f64, f64) {
+    let g = golden_section(|u| f(u.exp()), a.ln(), b.ln(), rel_tol, max_iter);
+    (g.best.0.exp(), g.best.1)
+}
+
+/// Where [`golden_section`] stopped.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GoldenSection {
+    /// The last bracket, `(lo, hi)`.
+    pub bracket: (f64, f64),
+    /// The best point evaluated and its value, `(x, f(x))`.
+    pub best: (f64, f64),
+}
+
+/// Golden-section search for a maximum of `f` on `[lo, hi]`: at most
+/// `max_iter` steps, stopping early once the bracket is `<= tol` wide
+/// (`tol = f64::NEG_INFINITY`: always `max_iter` steps). The one golden
+/// section of the crate (the log-ω peaks of [`golden_max`], the cutoff's
+/// sinusoid frequency).
+pub(crate) fn golden_section(
+    f: impl Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    tol: f64,
+    max_iter: usize,
+) -> GoldenSection {
     const INV_PHI: f64 = 0.618_033_988_749_894_8;
-    let (mut lo, mut hi) = (a.ln(), b.ln());
-    let ev = |u: f64| f(u.exp());
     let mut c = hi - INV_PHI * (hi - lo);
     let mut d = lo + INV_PHI * (hi - lo);
-    let (mut fc, mut fd) = (ev(c), ev(d));
+    let (mut fc, mut fd) = (f(c), f(d));
     let mut best = if fc >= fd { (c, fc) } else { (d, fd) };
     for _ in 0..max_iter {
-        if hi - lo <= rel_tol {
+        if hi - lo <= tol {
             break;
         }
         if fc >= fd {
@@ -72,7 +95,7 @@ pub fn golden_max(
             d = c;
             fd = fc;
             c = hi - INV_PHI * (hi - lo);
-            fc = ev(c);
+            fc = f(c);
             if fc > best.1 {
                 best = (c, fc);
             }
@@ -81,13 +104,16 @@ pub fn golden_max(
             c = d;
             fc = fd;
             d = lo + INV_PHI * (hi - lo);
-            fd = ev(d);
+            fd = f(d);
             if fd > best.1 {
                 best = (d, fd);
             }
         }
     }
-    (best.0.exp(), best.1)
+    GoldenSection {
+        bracket: (lo, hi),
+        best,
+    }
 }
 
 #[cfg(test)]
