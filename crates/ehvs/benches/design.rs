@@ -40,7 +40,7 @@ use ehvs::design::sampled::{SampledLoop, SampledSpec};
 use ehvs::design::spectrum::amplitude_spectrum;
 use ehvs::design::tuning::{TuningOptions, tune_pid};
 use ehvs::design::weights::Weights;
-use ehvs::lti::{SupOptions, Tf, weighted_sampled_sup};
+use ehvs::lti::{SupOptions, weighted_sampled_sup};
 
 #[path = "../tests/demo_set/mod.rs"]
 mod demo_set;

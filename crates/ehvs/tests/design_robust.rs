@@ -25,7 +25,6 @@ use ehvs::design::robust::{Goal, ModelSet, RobustOptions, certify, tune_robust};
 use ehvs::design::sampled::SampledSpec;
 use ehvs::design::tuning::{TuningOptions, tune_pid};
 use ehvs::design::weights::{WeightBounds, Weights};
-use ehvs::lti::Tf;
 
 mod demo_set;
 mod refs;

@@ -47,8 +47,7 @@ use ehvs_lti::Tf;
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
-pub use super::toml::ArtefactError;
-use super::toml::{Artefact, parse_error};
+use super::toml::{Artefact, ArtefactError, parse_error};
 
 /// The contents of a `plant.toml`.
 #[derive(Debug, Clone, PartialEq)]
