@@ -349,7 +349,9 @@ fn design_pid_certifies_each_models_delay_and_writes_it() {
         text.contains("(model: K = delay_s/T + --delay-samples): 0: 2, 1: 1"),
         "{text}"
     );
-    let file = ehvs::data::controller_file::read_controller_file(&ctl).unwrap();
+    let file =
+        <ehvs::data::controller_file::ControllerFile as ehvs::data::toml::Artefact>::read(&ctl)
+            .unwrap();
     let cert = file.certificate.unwrap();
     assert_eq!(cert.delay_samples, Some(2));
     let per: Vec<Option<u32>> = cert.per_model.iter().map(|m| m.delay_samples).collect();
