@@ -208,19 +208,8 @@ impl PlantArgs {
     }
 
     /// The plant, its file's `[[candidates]]` models (none without a
-    /// file) and where it came from (`--robust`).
-    pub fn load_with_candidates(&self) -> Result<(Tf, Vec<Tf>, String)> {
-        if let Some(path) = &self.plant {
-            let f = PlantFile::read(path)?;
-            let c = f.candidates.into_iter().map(|c| c.plant).collect();
-            return Ok((f.plant, c, path.display().to_string()));
-        }
-        let (p, from) = self.load()?;
-        Ok((p, Vec::new(), from))
-    }
-
-    /// As [`load_with_candidates`](Self::load_with_candidates), each model
-    /// with its plant file's `delay_s` (0 without a file).
+    /// file), each with its plant file's `delay_s` (0 without a file), and
+    /// where they came from (`--robust`).
     pub fn load_with_delays(&self) -> Result<DelayedPlants> {
         if let Some(path) = &self.plant {
             let f = PlantFile::read(path)?;
@@ -260,6 +249,26 @@ pub struct DelayedPlants {
 }
 
 impl DelayedPlants {
+    /// Without `--ts`, a model with `delay_s > 0` is refused: the continuous
+    /// certificate (the level set on a rational `P(s)`) cannot include a pure
+    /// delay exactly, and a Padé approximant would certify another loop; the
+    /// sampled loop treats it exactly (`z^-K`). Only the nominal model counts
+    /// unless `robust`.
+    pub fn refuse_continuous(&self, robust: bool) -> Result<()> {
+        let delayed = if robust {
+            self.first_delayed()
+        } else {
+            (self.delay_s > 0.0).then(|| ("model 0 (nominal)".to_owned(), self.delay_s))
+        };
+        if let Some((label, d)) = delayed {
+            anyhow::bail!(
+                "{}: {label}: delay_s = {d} s: the continuous-time certificate cannot include a pure delay; give --ts T (the sampled loop treats it exactly as z^-K, K = delay_s/T)",
+                self.from
+            );
+        }
+        Ok(())
+    }
+
     /// The first model with a delay: its name ("model 0 (nominal)", …)
     /// and `delay_s`.
     pub fn first_delayed(&self) -> Option<(String, f64)> {

@@ -382,3 +382,30 @@ fn design_pid_certifies_each_models_delay_and_writes_it() {
         close(*g, *w, 1e-12, "sampled ws_s read back");
     }
 }
+
+#[test]
+fn design_cutoff_scan_reads_each_models_delay() {
+    let dir = tempfile::tempdir().unwrap();
+    let delayed = plant_file(dir.path(), "d.toml", &[(PAPER_NUM, PAPER_DEN, Some(0.1))]);
+    let ds = delayed.to_str().unwrap();
+    // Without --ts the continuous certificate cannot hold the delay.
+    let out = ehvs(&["design", "cutoff", "--scan", "--plant", ds]);
+    assert_error(&out, &["d.toml", "model 0 (nominal)", "give --ts"]);
+    // With --ts the delay is in the sampled loop: the scan is not the
+    // delay-free plant's (two samples of delay cost phase at every cutoff).
+    let free = plant_file(dir.path(), "f.toml", &[(PAPER_NUM, PAPER_DEN, None)]);
+    let scan = |p: &Path| {
+        json_of(&ehvs(&[
+            "design",
+            "cutoff",
+            "--scan",
+            "--plant",
+            p.to_str().unwrap(),
+            "--ts",
+            "0.05",
+            "--json",
+        ]))["scan"]
+            .clone()
+    };
+    assert_ne!(scan(&delayed), scan(&free));
+}

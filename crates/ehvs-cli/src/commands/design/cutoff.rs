@@ -137,13 +137,27 @@ struct ScanJson<'a> {
 }
 
 fn run_scan(a: &CutoffArgs, out: &mut Out) -> Result<()> {
-    let (plant, candidates, from) = a.plant.load_with_candidates()?;
-    let set = if a.robust {
-        ModelSet::with_candidates(plant, &candidates)
-    } else {
-        ModelSet::nominal(plant)
+    // Each model with its own delay_s in samples of --ts (exact z^-K);
+    // without --ts a delayed model is refused, as by design pid.
+    let mut plants = a.plant.load_with_delays()?;
+    if !a.robust {
+        plants.candidates.clear();
     }
-    .with_sampled(a.ts.map(SampledSpec::new));
+    let spec = a.ts.map(SampledSpec::new);
+    let (k0, ks) = match spec {
+        Some(s) => plants.delay_samples(s.ts_s)?,
+        None => {
+            plants.refuse_continuous(a.robust)?;
+            (0, vec![0; plants.candidates.len()])
+        }
+    };
+    let from = plants.from.clone();
+    let set = ModelSet::with_delayed_candidates(
+        plants.plant.clone(),
+        k0,
+        plants.candidates.iter().map(|c| &c.0).zip(ks),
+    )
+    .with_sampled(spec);
     let (gaps, rule) = match &a.data {
         Some(path) => {
             let c = choice(a, path)?.0;

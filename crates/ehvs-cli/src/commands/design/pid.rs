@@ -331,7 +331,7 @@ pub fn run(a: &PidArgs, out: &mut Out) -> Result<()> {
         .clean_on_signals(true)
         .check()?;
     if a.ts.is_none() {
-        refuse_continuous_delay(&a.plant.load_with_delays()?, a.robust)?;
+        a.plant.load_with_delays()?.refuse_continuous(a.robust)?;
     }
     if a.ts.is_some() || a.robust {
         return run_robust(a, out);
@@ -500,26 +500,6 @@ fn weights_comment(w: &Weights) -> String {
         w.bounds().m2,
         w.bounds().n2
     )
-}
-
-/// Without `--ts`, a model with `delay_s > 0` is refused: the continuous
-/// certificate (the level set on a rational `P(s)`) cannot include a pure
-/// delay exactly, and a Padé approximant would certify another loop; the
-/// sampled loop treats it exactly (`z^-K`). Only the nominal model counts
-/// without `--robust`.
-fn refuse_continuous_delay(p: &DelayedPlants, robust: bool) -> Result<()> {
-    let delayed = if robust {
-        p.first_delayed()
-    } else {
-        (p.delay_s > 0.0).then(|| ("model 0 (nominal)".to_owned(), p.delay_s))
-    };
-    if let Some((label, d)) = delayed {
-        bail!(
-            "{}: {label}: delay_s = {d} s: the continuous-time certificate cannot include a pure delay; give --ts T (the sampled loop treats it exactly as z^-K, K = delay_s/T)",
-            p.from
-        );
-    }
-    Ok(())
 }
 
 /// The model set of `design pid --ts/--robust` (`p` without candidates
