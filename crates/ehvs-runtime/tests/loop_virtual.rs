@@ -6,22 +6,12 @@
 
 mod common;
 
-use ehvs_runtime::control_loop::{CycleObserver, CycleRecord, LoopConfig, run_loop};
+use ehvs_runtime::control_loop::{LoopConfig, Records, run_loop};
 use ehvs_runtime::stop::StopFlag;
 use ehvs_runtime::tracking::TrackingRecorder;
 use ehvs_runtime::virtual_io::VirtualIo;
 
 /// Keeps every record.
-#[derive(Default)]
-struct Records(Vec<CycleRecord>);
-
-impl CycleObserver for Records {
-    fn observe(&mut self, r: &CycleRecord) -> std::io::Result<()> {
-        self.0.push(r.clone());
-        Ok(())
-    }
-}
-
 fn fast_config() -> LoopConfig {
     // 0.5 ms per cycle; lockstep results do not depend on the timing.
     let mut c = LoopConfig::new(common::TS, 200.0, 0.0);

@@ -8,7 +8,7 @@ mod common;
 use std::time::Duration;
 
 use common::{I16_COUNTS, Item, OFFSET_COUNTS, Spec};
-use ehvs_runtime::control_loop::{CycleObserver, CycleRecord, LoopConfig, LoopReport, run_loop};
+use ehvs_runtime::control_loop::{LoopConfig, LoopReport, Records, run_loop};
 use ehvs_runtime::io::Io;
 use ehvs_runtime::modbus_client::{ModbusConfig, ModbusIo};
 use ehvs_runtime::profile::DeviceProfile;
@@ -131,16 +131,6 @@ fn specs() -> Vec<(&'static str, Spec, bool)> {
             false,
         ),
     ]
-}
-
-#[derive(Default)]
-struct Records(Vec<CycleRecord>);
-
-impl CycleObserver for Records {
-    fn observe(&mut self, r: &CycleRecord) -> std::io::Result<()> {
-        self.0.push(r.clone());
-        Ok(())
-    }
 }
 
 /// One run of the loop against a fresh server through `server_profile`,
