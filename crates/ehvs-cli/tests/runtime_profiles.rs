@@ -29,8 +29,8 @@ use std::path::Path;
 
 use ehvs::data::csv::read_table;
 use runtime_support::{
-    Bench, I16_COUNTS, Item, OFFSET_COUNTS, Server, Spec, ehvs, number_after, profile_text,
-    read_log, serial, success_stdout, texts, until_clean,
+    Bench, Server, Spec, covering_specs, ehvs, number_after, profile_text, read_log, serial,
+    success_stdout, texts, until_clean,
 };
 
 const SEED: u64 = 11;
@@ -43,123 +43,6 @@ const SCENARIO: [&str; 6] = [
     "--ts",
     "0.1",
 ];
-
-fn item(ty: &'static str, order: &'static str, raw: [f64; 2]) -> Item {
-    Item { ty, order, raw }
-}
-
-/// Sample counter and applied command: what slip detection needs.
-fn alignment(table: &str, counter_ty: &str, order: &str) -> String {
-    format!(
-        "[sample_counter]\ntable = \"{table}\"\nregister = 20\ntype = \"{counter_ty}\"\nword_order = \"{order}\"\n\n\
-         [applied_command]\ntable = \"{table}\"\nregister = 30\n"
-    )
-}
-
-/// The profiles of server_profiles.rs: name, spec, whether it carries the
-/// native map's information.
-fn specs() -> Vec<(&'static str, Spec, bool)> {
-    let (hf, lf) = ("high-first", "low-first");
-    let spec = |command, flow, flow_table, unit_id, extra: String| Spec {
-        command,
-        flow,
-        flow_table,
-        unit_id,
-        extra,
-    };
-    vec![
-        (
-            "i16/i16 input, unit 1",
-            spec(
-                item("i16", hf, I16_COUNTS),
-                item("i16", hf, I16_COUNTS),
-                "input",
-                1,
-                alignment("input", "u32", hf),
-            ),
-            true,
-        ),
-        (
-            "u16/u16 holding, unit 17",
-            spec(
-                item("u16", hf, OFFSET_COUNTS),
-                item("u16", hf, OFFSET_COUNTS),
-                "holding",
-                17,
-                alignment("holding", "u16", hf),
-            ),
-            true,
-        ),
-        (
-            "i32 HF/i32 LF input, unit 247",
-            spec(
-                item("i32", hf, I16_COUNTS),
-                item("i32", lf, I16_COUNTS),
-                "input",
-                247,
-                alignment("input", "u32", lf),
-            ),
-            true,
-        ),
-        (
-            "i32 LF/u32 HF holding, unit 0",
-            spec(
-                item("i32", lf, I16_COUNTS),
-                item("u32", hf, OFFSET_COUNTS),
-                "holding",
-                0,
-                alignment("holding", "u32", hf),
-            ),
-            true,
-        ),
-        (
-            "u32 HF/f32 HF counts input, unit 255",
-            spec(
-                item("u32", hf, OFFSET_COUNTS),
-                item("f32", hf, I16_COUNTS),
-                "input",
-                255,
-                alignment("input", "u16", hf),
-            ),
-            true,
-        ),
-        (
-            "u32 LF/f32 LF counts holding, unit 2",
-            spec(
-                item("u32", lf, OFFSET_COUNTS),
-                item("f32", lf, I16_COUNTS),
-                "holding",
-                2,
-                alignment("holding", "u32", lf),
-            ),
-            true,
-        ),
-        (
-            "f32 HF volts/f32 HF L/min input, no counter (host clock)",
-            spec(
-                item("f32", hf, [-10.0, 10.0]),
-                item("f32", hf, [-40.0, 40.0]),
-                "input",
-                3,
-                String::new(),
-            ),
-            false,
-        ),
-        (
-            "f32 LF volts/i16 holding, watchdog register, status, u16 counter",
-            spec(
-                item("f32", lf, [-10.0, 10.0]),
-                item("i16", hf, I16_COUNTS),
-                "holding",
-                4,
-                "[watchdog]\nregister = 40\n\n[status]\ntable = \"input\"\nregister = 41\nrefuse = [1, 4]\n\n\
-                 [sample_counter]\ntable = \"input\"\nregister = 42\ntype = \"u16\"\n"
-                    .into(),
-            ),
-            false,
-        ),
-    ]
-}
 
 /// A fresh server through `spec`, and the client's profile file at its
 /// address (`server.toml` and `device.toml` in `dir`).
@@ -243,7 +126,7 @@ fn run_and_experiment_through_every_type_word_order_and_table() {
     ok(&simulate);
     let (virt, sim) = (columns(&virt), columns(&sim));
 
-    for (name, spec, same_information) in specs() {
+    for (name, spec, same_information) in covering_specs() {
         // The experiment: strict about faults (exit 3, no file), not about
         // slips (judged below).
         let real = p("real.csv");

@@ -7,7 +7,7 @@ mod common;
 
 use std::time::Duration;
 
-use common::{I16_COUNTS, Item, OFFSET_COUNTS, Spec};
+use common::covering_specs;
 use ehvs_runtime::control_loop::{LoopConfig, LoopReport, Records, run_loop};
 use ehvs_runtime::io::Io;
 use ehvs_runtime::modbus_client::{ModbusConfig, ModbusIo};
@@ -19,119 +19,6 @@ use ehvs_runtime::stop::StopFlag;
 const N: usize = 151;
 /// Rig seconds per wall second: 10 ms per cycle.
 const TIME_SCALE: f64 = 10.0;
-
-fn item(ty: &'static str, order: &'static str, raw: [f64; 2]) -> Item {
-    Item { ty, order, raw }
-}
-
-/// Sample counter and applied command: what slip detection needs.
-fn alignment(table: &str, counter_ty: &str, order: &str) -> String {
-    format!(
-        "[sample_counter]\ntable = \"{table}\"\nregister = 20\ntype = \"{counter_ty}\"\nword_order = \"{order}\"\n\n\
-         [applied_command]\ntable = \"{table}\"\nregister = 30\n"
-    )
-}
-
-/// Profiles covering every type and word order of the command and the
-/// flow, both tables and unit ids 0, 1, 2, 17, 247, 255. The first six
-/// carry the native map's counts (the same information); the last two
-/// carry volts and L/min as f32.
-fn specs() -> Vec<(&'static str, Spec, bool)> {
-    let hf = "high-first";
-    let lf = "low-first";
-    vec![
-        (
-            "i16/i16 input, unit 1",
-            Spec {
-                command: item("i16", hf, I16_COUNTS),
-                flow: item("i16", hf, I16_COUNTS),
-                flow_table: "input",
-                unit_id: 1,
-                extra: alignment("input", "u32", hf),
-            },
-            true,
-        ),
-        (
-            "u16/u16 holding, unit 17",
-            Spec {
-                command: item("u16", hf, OFFSET_COUNTS),
-                flow: item("u16", hf, OFFSET_COUNTS),
-                flow_table: "holding",
-                unit_id: 17,
-                extra: alignment("holding", "u16", hf),
-            },
-            true,
-        ),
-        (
-            "i32 HF/i32 LF input, unit 247",
-            Spec {
-                command: item("i32", hf, I16_COUNTS),
-                flow: item("i32", lf, I16_COUNTS),
-                flow_table: "input",
-                unit_id: 247,
-                extra: alignment("input", "u32", lf),
-            },
-            true,
-        ),
-        (
-            "i32 LF/u32 HF holding, unit 0",
-            Spec {
-                command: item("i32", lf, I16_COUNTS),
-                flow: item("u32", hf, OFFSET_COUNTS),
-                flow_table: "holding",
-                unit_id: 0,
-                extra: alignment("holding", "u32", hf),
-            },
-            true,
-        ),
-        (
-            "u32 HF/f32 HF counts input, unit 255",
-            Spec {
-                command: item("u32", hf, OFFSET_COUNTS),
-                flow: item("f32", hf, I16_COUNTS),
-                flow_table: "input",
-                unit_id: 255,
-                extra: alignment("input", "u16", hf),
-            },
-            true,
-        ),
-        (
-            "u32 LF/f32 LF counts holding, unit 2",
-            Spec {
-                command: item("u32", lf, OFFSET_COUNTS),
-                flow: item("f32", lf, I16_COUNTS),
-                flow_table: "holding",
-                unit_id: 2,
-                extra: alignment("holding", "u32", lf),
-            },
-            true,
-        ),
-        (
-            "f32 HF volts/f32 HF L/min input, no counter (host clock)",
-            Spec {
-                command: item("f32", hf, [-10.0, 10.0]),
-                flow: item("f32", hf, [-40.0, 40.0]),
-                flow_table: "input",
-                unit_id: 3,
-                extra: String::new(),
-            },
-            false,
-        ),
-        (
-            "f32 LF volts/i16 holding, watchdog register, status, u16 counter",
-            Spec {
-                command: item("f32", lf, [-10.0, 10.0]),
-                flow: item("i16", hf, I16_COUNTS),
-                flow_table: "holding",
-                unit_id: 4,
-                extra: "[watchdog]\nregister = 40\n\n[status]\ntable = \"input\"\nregister = 41\nrefuse = [1, 4]\n\n\
-                        [sample_counter]\ntable = \"input\"\nregister = 42\ntype = \"u16\"\n"
-                    .into(),
-            },
-            false,
-        ),
-    ]
-}
 
 /// One run of the loop against a fresh server through `server_profile`,
 /// the client using `client_profile` (its address replaced).
@@ -203,7 +90,7 @@ fn run(profile: &DeviceProfile, reference: &[f64]) -> (LoopReport, Records) {
 fn every_type_word_order_table_and_unit_id() {
     let reference = common::reference(N);
     let sim = common::simulation(&reference);
-    for (name, spec, same_information) in specs() {
+    for (name, spec, same_information) in covering_specs() {
         let profile = common::profile("127.0.0.1:1", &spec);
         let (report, rec) = run(&profile, &reference);
         assert_eq!(report.cycles, N, "{name}");

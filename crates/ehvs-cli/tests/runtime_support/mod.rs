@@ -441,57 +441,7 @@ pub fn texts(out: &Output) -> (String, String) {
     )
 }
 
-/// One register item of a test profile: type, word order, two raw points.
-#[derive(Debug, Clone, Copy)]
-pub struct Item {
-    /// `i16` … `f32`.
-    pub ty: &'static str,
-    /// `high-first` or `low-first`.
-    pub order: &'static str,
-    /// Two raw points.
-    pub raw: [f64; 2],
-}
-
-/// A test profile as in crates/ehvs-runtime/tests/common: the command in
-/// holding register 0 over [-10, 10] V, the flow at register 10 of
-/// `flow_table` over [-40, 40] L/min, the unit id, extra sections as
-/// written.
-#[derive(Debug, Clone)]
-pub struct Spec {
-    /// The command.
-    pub command: Item,
-    /// The flow.
-    pub flow: Item,
-    /// `input` or `holding`.
-    pub flow_table: &'static str,
-    /// Unit id.
-    pub unit_id: u8,
-    /// More TOML.
-    pub extra: String,
-}
-
-/// Raw points that carry the native map's counts: the same information.
-pub const I16_COUNTS: [f64; 2] = [-32767.0, 32767.0];
-/// Offset binary: counts + 32767.
-pub const OFFSET_COUNTS: [f64; 2] = [0.0, 65534.0];
-
-/// The TOML text of `spec` over TCP at `address`.
-pub fn profile_text(address: &str, spec: &Spec) -> String {
-    format!(
-        "[device]\nprotocol = \"tcp\"\naddress = \"{address}\"\nunit_id = {}\ntimeout_ms = 50\n\n\
-         [command]\nregister = 0\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nvolts = [-10.0, 10.0]\n\
-         min_v = -10.0\nmax_v = 10.0\nsafe_v = 0.0\n\n\
-         [flow]\ntable = \"{}\"\nregister = 10\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nlpm = [-40.0, 40.0]\n\n{}",
-        spec.unit_id,
-        spec.command.ty,
-        spec.command.order,
-        spec.command.raw[0],
-        spec.command.raw[1],
-        spec.flow_table,
-        spec.flow.ty,
-        spec.flow.order,
-        spec.flow.raw[0],
-        spec.flow.raw[1],
-        spec.extra
-    )
-}
+#[path = "../../../ehvs-runtime/tests/common/profile_set.rs"]
+mod profile_set;
+#[allow(unused_imports)]
+pub use profile_set::*;

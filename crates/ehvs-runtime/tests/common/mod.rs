@@ -94,58 +94,9 @@ pub fn tracking_rms(y_d: &[f64], y: &[f64]) -> f64 {
         .sqrt()
 }
 
-/// One register item of a test profile: type, word order, two raw points.
-#[derive(Debug, Clone, Copy)]
-pub struct Item {
-    /// `i16` … `f32`.
-    pub ty: &'static str,
-    /// `high-first` or `low-first`.
-    pub order: &'static str,
-    /// Two raw points.
-    pub raw: [f64; 2],
-}
-
-/// A test profile: command and flow items, the flow's table, the unit id,
-/// and extra sections appended as written.
-#[derive(Debug, Clone)]
-pub struct Spec {
-    /// The command (holding register 0; volts [-10, 10]).
-    pub command: Item,
-    /// The flow (register 10 of `flow_table`; lpm [-40, 40]).
-    pub flow: Item,
-    /// `input` or `holding`.
-    pub flow_table: &'static str,
-    /// Unit id.
-    pub unit_id: u8,
-    /// More TOML.
-    pub extra: String,
-}
-
-/// Raw points that carry the native map's counts: the same information.
-pub const I16_COUNTS: [f64; 2] = [-32767.0, 32767.0];
-/// Offset binary: counts + 32767.
-pub const OFFSET_COUNTS: [f64; 2] = [0.0, 65534.0];
-
-/// The TOML text of `spec` at `address`.
-pub fn profile_text(address: &str, spec: &Spec) -> String {
-    format!(
-        "[device]\nprotocol = \"tcp\"\naddress = \"{address}\"\nunit_id = {}\ntimeout_ms = 50\n\n\
-         [command]\nregister = 0\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nvolts = [-10.0, 10.0]\n\
-         min_v = -10.0\nmax_v = 10.0\nsafe_v = 0.0\n\n\
-         [flow]\ntable = \"{}\"\nregister = 10\ntype = \"{}\"\nword_order = \"{}\"\nraw = [{}, {}]\nlpm = [-40.0, 40.0]\n\n{}",
-        spec.unit_id,
-        spec.command.ty,
-        spec.command.order,
-        spec.command.raw[0],
-        spec.command.raw[1],
-        spec.flow_table,
-        spec.flow.ty,
-        spec.flow.order,
-        spec.flow.raw[0],
-        spec.flow.raw[1],
-        spec.extra
-    )
-}
+mod profile_set;
+#[allow(unused_imports)]
+pub use profile_set::*;
 
 /// The profile of `spec` at `address`.
 pub fn profile(address: &str, spec: &Spec) -> ehvs_runtime::profile::DeviceProfile {
