@@ -592,17 +592,69 @@ impl ModbusIo {
         Ok(r)
     }
 
+    /// Every block of the plan, as one sample. Items in several requests
+    /// are not read at one instant: when the profile has a sample counter,
+    /// its block is read first and once more after the others, and a
+    /// counter that moved in between (the device stepped during the reads)
+    /// means the whole reading is taken again; if it moves again, the
+    /// reading is refused as out of range (the link stays up).
     fn read_blocks(&mut self, op: IoOp) -> Result<Vec<(Block, Vec<u16>)>, IoError> {
         let timeout = self.config.timeout();
         let Some(ctx) = self.ctx.as_mut() else {
             return Err(IoError::NotConnected { op });
         };
-        let mut out = Vec::with_capacity(self.plan.len());
-        for b in &self.plan {
-            let words = read_block(&self.rt, ctx, op, timeout, b.table, b.start, b.count)?;
-            out.push((b.clone(), words));
+        let n = self.plan.len();
+        let counter = (n > 1)
+            .then(|| {
+                self.plan
+                    .iter()
+                    .position(|b| b.items.iter().any(|(i, _)| *i == Item::Counter))
+            })
+            .flatten();
+        let mut last = Vec::new();
+        for _ in 0..2 {
+            let mut out = Vec::with_capacity(n);
+            let order = counter
+                .into_iter()
+                .chain((0..n).filter(|&i| Some(i) != counter));
+            for i in order {
+                let b = &self.plan[i];
+                let words = read_block(&self.rt, ctx, op, timeout, b.table, b.start, b.count)?;
+                out.push((b.clone(), words));
+            }
+            let Some(c) = counter else {
+                return Ok(out);
+            };
+            let b = &self.plan[c];
+            let again = read_block(&self.rt, ctx, op, timeout, b.table, b.start, b.count)?;
+            if again == out[0].1 {
+                return Ok(out);
+            }
+            last = again;
         }
-        Ok(out)
+        let loc = self
+            .profile
+            .sample_counter
+            .unwrap_or(self.profile.flow.location);
+        // The counter's value as last read (its block starts at it or before).
+        let at = usize::from(
+            loc.register
+                .saturating_sub(counter.map_or(0, |c| self.plan[c].start)),
+        );
+        let raw = last
+            .get(at..at + usize::from(loc.format.registers()))
+            .and_then(|w| loc.format.decode(w).ok())
+            .unwrap_or(0.0);
+        Err(IoError::OutOfRange {
+            op,
+            source: MapError::Value {
+                item: item_name(Item::Counter),
+                table: loc.table,
+                register: loc.register,
+                raw,
+                reason: "changed while the registers were read, twice: not one sample".into(),
+            },
+        })
     }
 
     /// Reads every item of the profile once (the command register too),
