@@ -130,7 +130,7 @@
 use ehvs_core::feedforward::Branch;
 use ehvs_core::inverse::{DOMAIN_EPS, InversePi, MAX_PLAYS};
 
-use super::{IdentError, check_signal};
+use super::{IdentError, abs_dev_sum_max, check_signal};
 
 /// Default `resolution_lpm`: 0.005 L/min, 1/2000 of the paper's 10 L/min
 /// span.
@@ -417,14 +417,11 @@ pub fn compress(
     } else {
         (y_lpm.to_vec(), 0)
     };
-    let (mut dev_max, mut dev_sum) = (0.0_f64, 0.0_f64);
-    if options.deadband_lpm > 0.0 {
-        for (a, b) in y_lpm.iter().zip(&trend) {
-            let d = (a - b).abs();
-            dev_max = dev_max.max(d);
-            dev_sum += d;
-        }
-    }
+    let (dev_sum, dev_max) = if options.deadband_lpm > 0.0 {
+        abs_dev_sum_max(y_lpm.iter().copied().zip(trend.iter().copied()))
+    } else {
+        (0.0, 0.0)
+    };
     let mut out = CompressedRecord {
         y_lpm: Vec::new(),
         v_v: Vec::new(),
@@ -455,13 +452,8 @@ fn pool(y: &[f64], v: &[f64], o: &CompressOptions, out: &mut CompressedRecord) {
             });
         let ym = (y[a..b].iter().sum::<f64>() / n).clamp(lo, hi);
         let vm = v[a..b].iter().sum::<f64>() / n;
-        let (mut sy, mut sv, mut dy) = (0.0_f64, 0.0_f64, 0.0_f64);
-        for k in a..b {
-            let e = (y[k] - ym).abs();
-            sy += e;
-            dy = dy.max(e);
-            sv += (v[k] - vm).abs();
-        }
+        let (sy, dy) = abs_dev_sum_max(y[a..b].iter().map(|&x| (x, ym)));
+        let (sv, _) = abs_dev_sum_max(v[a..b].iter().map(|&x| (x, vm)));
         out.y_lpm.push(ym);
         out.v_v.push(vm);
         out.weight.push(n);

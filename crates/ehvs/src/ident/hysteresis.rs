@@ -108,6 +108,7 @@ pub use super::run_seed;
 use crate::signal::min_max;
 
 use super::compress::{CompressOptions, CompressedRecord, compress, trend};
+use super::validate::{Eq6Residual, eq6_residual};
 use super::{IdentError, check_at_least_one, check_signal};
 
 /// Number of search coordinates θ (12 paper parameters less the scale).
@@ -540,9 +541,11 @@ impl HysteresisFit {
         let runs = out.runs.into_iter().map(SwarmRun::from).collect();
         let params = problem.space.decode(&theta);
         let model = InversePi::new(params, self.range)?;
-        let mut model_v = vec![0.0; y_lpm.len()];
-        let stats = model.eval_series(y_lpm, &mut model_v)?;
-        let objective = model.sum_abs_error(y_lpm, v_v)?;
+        let Eq6Residual {
+            model_v,
+            stats,
+            objective,
+        } = eq6_residual(&model, v_v, y_lpm)?;
         let samples = y_lpm.len() as f64;
         let trend_objective = match &compressed {
             Some(c) if c.options().deadband_lpm() > 0.0 => {
@@ -556,6 +559,8 @@ impl HysteresisFit {
             objective,
             trend_objective,
             compressed_points: compressed.as_ref().map(CompressedRecord::len),
+            // c_v·L/K, not validate's in-order Σ/K: L sums in four lanes,
+            // so the two may differ in the last bit.
             mean_abs_err_v: objective * self.c_v / samples,
             model_v,
             stats,

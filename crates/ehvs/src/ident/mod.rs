@@ -42,6 +42,14 @@ pub use structure_fit::{StructureFit, StructureFitResult};
 /// that runs several independent swarms ([`ehvs_optim::Plan`]).
 pub use ehvs_optim::run_seed;
 
+/// Σ|a − b| and max |a − b| over `pairs`, summed in their order (0 for none).
+pub(crate) fn abs_dev_sum_max(pairs: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
+    pairs.into_iter().fold((0.0, 0.0), |(sum, max), (a, b)| {
+        let d = (a - b).abs();
+        (sum + d, max.max(d))
+    })
+}
+
 /// A count option (iterations, runs) that must be at least 1.
 pub(crate) fn check_at_least_one(name: &'static str, n: u64) -> Result<(), IdentError> {
     if n == 0 {

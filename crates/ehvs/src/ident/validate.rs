@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dynamics::InitialState;
 use super::model_structure::LinearModel;
-use super::{IdentError, check_signal};
+use super::{IdentError, abs_dev_sum_max, check_signal};
 
 /// Largest lag of the correlation tests.
 pub const MAX_LAG: usize = 25;
@@ -262,6 +262,33 @@ pub struct HysteresisValidation {
     pub compensation: Option<CompensationError>,
 }
 
+/// `model` on a record of voltages `v_v` and flows `y_lpm` (equal lengths):
+/// what the eq. (6) fit and its validation both report.
+pub(crate) struct Eq6Residual {
+    /// Φ̂⁻¹[y](k) for every sample, V.
+    pub model_v: Vec<f64>,
+    /// Saturation counts of Φ̂⁻¹[y].
+    pub stats: SeriesStats,
+    /// L of eq. (6) ([`InversePi::sum_abs_error`]).
+    pub objective: f64,
+}
+
+/// Evaluates `model` on the record (see [`Eq6Residual`]).
+pub(crate) fn eq6_residual(
+    model: &InversePi,
+    v_v: &[f64],
+    y_lpm: &[f64],
+) -> Result<Eq6Residual, IdentError> {
+    let mut model_v = vec![0.0; y_lpm.len()];
+    let stats = model.eval_series(y_lpm, &mut model_v)?;
+    let objective = model.sum_abs_error(y_lpm, v_v)?;
+    Ok(Eq6Residual {
+        model_v,
+        stats,
+        objective,
+    })
+}
+
 /// Validates the inverse model `params` (output clamped to `range`) on a
 /// record of valve voltages `v_v` (V) and flows `y_lpm` (L/min), and, with
 /// `r_lpm`, the compensation it gives (module docs).
@@ -288,16 +315,13 @@ pub fn validate_hysteresis(
     check_signal("v", v_v, 1)?;
     check_signal("y", y_lpm, 1)?;
     let model = InversePi::new(*params, range)?;
-    let objective = model.sum_abs_error(y_lpm, v_v)?;
-    let mut model_v = vec![0.0; y_lpm.len()];
-    let stats = model.eval_series(y_lpm, &mut model_v)?;
+    let Eq6Residual {
+        model_v,
+        stats,
+        objective,
+    } = eq6_residual(&model, v_v, y_lpm)?;
     let n = y_lpm.len();
-    let (mut sum, mut max) = (0.0_f64, 0.0_f64);
-    for (a, b) in v_v.iter().zip(&model_v) {
-        let e = (a - b).abs();
-        sum += e;
-        max = max.max(e);
-    }
+    let (sum, max) = abs_dev_sum_max(v_v.iter().copied().zip(model_v.iter().copied()));
     let compensation = match r_lpm {
         None => None,
         Some(r) => {
