@@ -97,6 +97,7 @@ use ehvs_optim::{
 
 use crate::signal::min_max;
 
+use super::model_structure::check_pole_band;
 use super::{IdentError, check_at_least_one, check_signal};
 
 /// How the simulation of P(s) starts (module docs).
@@ -310,20 +311,7 @@ impl DynamicsFit {
         w_min_rad_s: f64,
         w_max_rad_s: f64,
     ) -> Result<Self, IdentError> {
-        if !(w_min_rad_s.is_finite() && w_min_rad_s > 0.0) {
-            return Err(IdentError::InvalidOption {
-                name: "pole band lower edge (rad/s)",
-                value: w_min_rad_s,
-                requirement: "finite and > 0",
-            });
-        }
-        if !(w_max_rad_s.is_finite() && w_max_rad_s > w_min_rad_s) {
-            return Err(IdentError::InvalidOption {
-                name: "pole band upper edge (rad/s)",
-                value: w_max_rad_s,
-                requirement: "finite and above the lower edge",
-            });
-        }
+        check_pole_band(w_min_rad_s, w_max_rad_s)?;
         self.pole_band_rad_s = Some((w_min_rad_s, w_max_rad_s));
         Ok(self)
     }

@@ -86,6 +86,28 @@ pub struct ModelStructure {
     pub delay_samples: usize,
 }
 
+/// Checks a pole band [ω_min, ω_max], rad/s: 0 < ω_min < ω_max, both finite.
+///
+/// # Errors
+/// [`IdentError::InvalidOption`] naming the edge that is wrong.
+pub(crate) fn check_pole_band(w_min_rad_s: f64, w_max_rad_s: f64) -> Result<(), IdentError> {
+    if !(w_min_rad_s.is_finite() && w_min_rad_s > 0.0) {
+        return Err(IdentError::InvalidOption {
+            name: "pole band lower edge (rad/s)",
+            value: w_min_rad_s,
+            requirement: "finite and > 0",
+        });
+    }
+    if !(w_max_rad_s.is_finite() && w_max_rad_s > w_min_rad_s) {
+        return Err(IdentError::InvalidOption {
+            name: "pole band upper edge (rad/s)",
+            value: w_max_rad_s,
+            requirement: "finite and above the lower edge",
+        });
+    }
+    Ok(())
+}
+
 impl ModelStructure {
     /// N poles, M zeros, K samples of delay.
     ///
@@ -251,15 +273,7 @@ impl ModelStructure {
         w_min_rad_s: f64,
         w_max_rad_s: f64,
     ) -> Result<(Vec<f64>, Vec<f64>), IdentError> {
-        if !(w_min_rad_s.is_finite() && w_min_rad_s > 0.0 && w_max_rad_s.is_finite())
-            || w_max_rad_s <= w_min_rad_s
-        {
-            return Err(IdentError::InvalidOption {
-                name: "pole band (rad/s)",
-                value: w_min_rad_s,
-                requirement: "0 < lower edge < upper edge, both finite",
-            });
-        }
+        check_pole_band(w_min_rad_s, w_max_rad_s)?;
         let (lo, hi) = (w_min_rad_s.log10(), w_max_rad_s.log10());
         let mut lower = Vec::with_capacity(self.poles);
         let mut upper = Vec::with_capacity(self.poles);

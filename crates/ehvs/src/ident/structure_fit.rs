@@ -29,7 +29,7 @@ use std::time::{Duration, Instant};
 use ehvs_optim::{Bounds, CntPso, NelderMead, Plan, Problem, StopReason};
 
 use super::dynamics::InitialState;
-use super::model_structure::{IoRecord, LinearModel, ModelStructure};
+use super::model_structure::{IoRecord, LinearModel, ModelStructure, check_pole_band};
 use super::{IdentError, check_at_least_one, check_signal};
 use crate::signal::min_max;
 
@@ -119,7 +119,7 @@ impl StructureFit {
         w_min_rad_s: f64,
         w_max_rad_s: f64,
     ) -> Result<Self, IdentError> {
-        ModelStructure::paper().den_bounds(w_min_rad_s, w_max_rad_s)?;
+        check_pole_band(w_min_rad_s, w_max_rad_s)?;
         self.pole_band_rad_s = Some((w_min_rad_s, w_max_rad_s));
         Ok(self)
     }
