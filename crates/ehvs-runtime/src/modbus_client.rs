@@ -28,6 +28,15 @@
 //!   the link is dropped (a late reply must never be taken for the next
 //!   one); an exception reply or a refused value leaves it up.
 //!
+//! # One reading, one sample
+//! Items in registers that do not touch take one request each, so they are
+//! not read at one instant. With a sample counter, its request comes first
+//! and once more after the others; a counter that moved in between means
+//! the device stepped during the reads, and the reading is taken again
+//! (refused if it moves twice). This costs one request per cycle when the
+//! counter is not in the flow's request (ehvs's own map has them together).
+//! Without a counter a step between two requests cannot be seen.
+//!
 //! # Without a sample counter
 //! Timing then comes from the host clock alone. The log still shows every
 //! host-side problem (a late cycle, a deadline miss, a failed or refused
