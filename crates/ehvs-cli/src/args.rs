@@ -19,6 +19,8 @@ use ehvs::data::plant_file::PlantFile;
 use ehvs::data::toml::Artefact;
 use ehvs::design::check::DEFAULT_MARGIN;
 use ehvs::design::closed_loop::paper_plant;
+use ehvs::design::robust::ModelSet;
+use ehvs::design::sampled::MAX_DELAY_SAMPLES;
 use ehvs::design::weights::{WeightBounds, Weights};
 use ehvs::lti::Tf;
 use ehvs::rig::RigConfig;
@@ -317,6 +319,33 @@ impl DelayedPlants {
             })
             .collect::<Result<Vec<_>>>()?;
         Ok((nominal, candidates))
+    }
+
+    /// [`delay_samples`](Self::delay_samples), each model's total with
+    /// `extra_samples` (`--delay-samples`) checked against
+    /// [`MAX_DELAY_SAMPLES`]: one error line naming the file otherwise.
+    pub fn delay_samples_with(&self, ts_s: f64, extra_samples: u32) -> Result<(u32, Vec<u32>)> {
+        let (k0, ks) = self.delay_samples(ts_s)?;
+        if let Some(k) = std::iter::once(k0)
+            .chain(ks.iter().copied())
+            .find(|&k| k.saturating_add(extra_samples) > MAX_DELAY_SAMPLES)
+        {
+            anyhow::bail!(
+                "{}: a model's delay_s of {k} samples plus --delay-samples {extra_samples} exceeds {MAX_DELAY_SAMPLES} samples",
+                self.from
+            );
+        }
+        Ok((k0, ks))
+    }
+
+    /// The model set: the nominal plant with delay `k0` and the
+    /// candidates with theirs (`ks`, in file order), no sampled loop yet.
+    pub fn model_set(&self, k0: u32, ks: Vec<u32>) -> ModelSet {
+        ModelSet::with_delayed_candidates(
+            self.plant.clone(),
+            k0,
+            self.candidates.iter().map(|c| &c.0).zip(ks),
+        )
     }
 }
 

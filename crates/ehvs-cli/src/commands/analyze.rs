@@ -22,7 +22,7 @@ use ehvs::data::controller_file::ControllerFile;
 use ehvs::data::toml::Artefact;
 use ehvs::design::analysis::{SampledDataCheck, analyze, sampled_data_check_spec};
 use ehvs::design::closed_loop::{PAPER_PLANT_DEN, PAPER_PLANT_NUM};
-use ehvs::design::robust::{ModelSet, RobustCertificate, certify};
+use ehvs::design::robust::{RobustCertificate, certify};
 use ehvs::design::sampled::{MAX_DELAY_SAMPLES, SampledCheck, SampledSpec, sampled_check};
 use ehvs::design::weights::Weights;
 use ehvs::lti::Tf;
@@ -234,16 +234,7 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
     }
     // Each model's own delay in samples of ts; --delay-samples adds
     // computation delay to every model's.
-    let (k0, ks) = plants.delay_samples(ts)?;
-    if let Some(k) = std::iter::once(k0)
-        .chain(ks.iter().copied())
-        .find(|&k| k.saturating_add(a.delay_samples) > MAX_DELAY_SAMPLES)
-    {
-        bail!(
-            "{from}: a model's delay_s of {k} samples plus --delay-samples {} exceeds {MAX_DELAY_SAMPLES} samples",
-            a.delay_samples
-        );
-    }
+    let (k0, ks) = plants.delay_samples_with(ts, a.delay_samples)?;
     let loop_gain = loop_gain(a, controller.as_ref(), ts)?;
     // The set's spec carries --delay-samples only; the nominal loop's
     // spec adds the nominal model's own delay (ModelSet::sampled_spec).
@@ -263,12 +254,7 @@ pub fn run(a: &AnalyzeArgs, out: &mut Out) -> Result<()> {
     let sc = sampled_check(&plant, &gains, &w, spec, margin)
         .with_context(|| format!("--ts/--tau-f, {}", src()))?;
     let robust = if a.robust {
-        let set = ModelSet::with_delayed_candidates(
-            plant.clone(),
-            k0,
-            plants.candidates.iter().map(|c| &c.0).zip(ks),
-        )
-        .with_sampled(Some(base));
+        let set = plants.model_set(k0, ks).with_sampled(Some(base));
         Some(certify(&set, &gains, &w, margin).with_context(src)?)
     } else {
         None

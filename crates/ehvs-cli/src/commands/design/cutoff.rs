@@ -20,7 +20,7 @@ use ehvs::design::cutoff_scan::{
     CutoffPoint, default_candidates, feasible_window, harmonic_gaps_hz, nearest_feasible,
     scan_cutoffs,
 };
-use ehvs::design::robust::{ModelSet, RobustOptions};
+use ehvs::design::robust::RobustOptions;
 use ehvs::design::sampled::SampledSpec;
 use ehvs::design::weights::WeightBounds;
 
@@ -152,12 +152,7 @@ fn run_scan(a: &CutoffArgs, out: &mut Out) -> Result<()> {
         }
     };
     let from = plants.from.clone();
-    let set = ModelSet::with_delayed_candidates(
-        plants.plant.clone(),
-        k0,
-        plants.candidates.iter().map(|c| &c.0).zip(ks),
-    )
-    .with_sampled(spec);
+    let set = plants.model_set(k0, ks).with_sampled(spec);
     let (gaps, rule) = match &a.data {
         Some(path) => {
             let c = choice(a, path)?.0;

@@ -508,26 +508,10 @@ fn weights_comment(w: &Weights) -> String {
 /// to every model's (through the spec).
 fn model_set(a: &PidArgs, p: &DelayedPlants, spec: Option<SampledSpec>) -> Result<ModelSet> {
     let (k0, ks) = match spec {
-        Some(s) => p.delay_samples(s.ts_s)?,
+        Some(s) => p.delay_samples_with(s.ts_s, a.delay_samples)?,
         None => (0, vec![0; p.candidates.len()]),
     };
-    let total = |k: u32| k.saturating_add(a.delay_samples);
-    if let Some(k) = std::iter::once(k0)
-        .chain(ks.iter().copied())
-        .find(|&k| total(k) > MAX_DELAY_SAMPLES)
-    {
-        bail!(
-            "{}: a model's delay_s of {k} samples plus --delay-samples {} exceeds {MAX_DELAY_SAMPLES} samples",
-            p.from,
-            a.delay_samples
-        );
-    }
-    let set = ModelSet::with_delayed_candidates(
-        p.plant.clone(),
-        k0,
-        p.candidates.iter().map(|c| &c.0).zip(ks),
-    );
-    Ok(set.with_sampled(spec))
+    Ok(p.model_set(k0, ks).with_sampled(spec))
 }
 
 /// `design pid --ts` and/or `--robust`: [`tune_robust`] on the model set.
